@@ -1,0 +1,81 @@
+#pragma once
+// One-frame planning (paper Fig. 2 inner steps): segment -> (change detection) -> sample ->
+// filter -> interference ranking -> robustness ranking -> choice. Written against the
+// interfaces only; `pilegrasp plan` and the pick loop both use it.
+// Order of the steps: every filter runs on the sampled hypotheses (setting rejected_reason),
+// then the ranker sees ALL hypotheses, rejected ones included, so it can score the in-stroke
+// hypotheses that the collision filter dropped (the paper's negative interference scores);
+// then the index evaluates the survivors of the objects in ranking order.
+#include <pilegrasp/algorithms.hpp>
+#include <pilegrasp/loader.hpp>
+
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace pilegrasp {
+
+struct Pipeline {
+  PluginHandle<Segmenter> segmenter;
+  PluginHandle<ChangeDetector> change_detector;  ///< optional
+  PluginHandle<GraspSampler> sampler;
+  std::vector<PluginHandle<GraspFilter>> filters;
+  PluginHandle<ObjectRanker> ranker;             ///< optional: without it, objects keep scene order
+  PluginHandle<RobustnessIndex> index;
+  std::string index_name;                        ///< plugin name, for reports
+};
+
+struct ChosenGrasp {
+  GraspHypothesis grasp;
+  IndexResult index;
+  Pose tool_in_table;       ///< top-down tool pose at the grasp
+};
+
+struct StageTimings {
+  double segment = 0, change = 0, sample = 0, filter = 0, interference = 0, robustness = 0, total = 0;
+};
+
+struct PlanResult {
+  Scene scene;
+  std::vector<GraspHypothesis> hypotheses;
+  std::map<std::size_t, IndexResult> index_results;  ///< by position in `hypotheses`
+  ObjectRanking ranking;
+  std::optional<ChosenGrasp> chosen;
+  std::string reason;        ///< why nothing was chosen, when chosen is empty
+  StageTimings timings_ms;
+  int exact_evaluations = 0; ///< index evaluations (bounds save the others)
+  int hypotheses_regenerated = 0;
+  int hypotheses_reused = 0;
+};
+
+struct PlannerOptions {
+  double min_index_value = 0.0;
+  bool use_bounds = true;
+  /// Tie tolerance when choosing within an object: nearer the centroid wins.
+  double tie_tolerance = 1e-9;
+};
+
+/// Top-down tool pose at the grasp centre (table frame): tool z points down (-z of the table),
+/// tool x is the closing direction (cos yaw, sin yaw, 0), tool y = z x x.
+Pose grasp_tool_pose(const GraspHypothesis& g);
+
+class Planner {
+ public:
+  Planner(Pipeline& pipeline, GripperDescription gripper, PlannerOptions options);
+  /// Plans on `frame`. With change detection, hypotheses of unchanged objects from the
+  /// previous call are reused.
+  PlanResult plan(const RgbdFrame& frame, const std::function<bool(const Pose&)>& reachable = {});
+  /// Forget the previous frame (e.g. a new pile).
+  void reset();
+
+ private:
+  Pipeline& pipeline_;
+  GripperDescription gripper_;
+  PlannerOptions options_;
+  std::optional<RgbdFrame> previous_frame_;
+  std::vector<DetectedObject> previous_objects_;
+  std::map<int, std::vector<GraspHypothesis>> previous_hypotheses_;  ///< by object id, unfiltered
+};
+
+}  // namespace pilegrasp

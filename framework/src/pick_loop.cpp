@@ -1,0 +1,197 @@
+#include <pilegrasp/pick_loop.hpp>
+
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <chrono>
+#include <set>
+
+namespace pilegrasp {
+
+namespace {
+using Clock = std::chrono::steady_clock;
+double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+}  // namespace
+
+const char* to_string(StopReason r) {
+  switch (r) {
+    case StopReason::Cleared: return "cleared";
+    case StopReason::NoObjects: return "no_objects";
+    case StopReason::NoFeasibleGrasp: return "no_feasible_grasp";
+    case StopReason::AttemptLimit: return "attempt_limit";
+    case StopReason::Fault: return "fault";
+  }
+  return "?";
+}
+
+const char* to_string(AttemptOutcome o) {
+  switch (o) {
+    case AttemptOutcome::Success: return "success";
+    case AttemptOutcome::None: return "none";
+    case AttemptOutcome::Double: return "double";
+    case AttemptOutcome::Aborted: return "aborted";
+  }
+  return "?";
+}
+
+PickLoop::PickLoop(Pipeline& pipeline, Devices& devices, GripperDescription gripper, LoopConfig loop)
+    : pipeline_(pipeline),
+      devices_(devices),
+      gripper_(std::move(gripper)),
+      loop_(loop),
+      planner_(pipeline, gripper_, PlannerOptions{loop.min_index_value, true, 1e-9}) {}
+
+Status PickLoop::execute(const ChosenGrasp& chosen, AttemptRecord& record) {
+  Arm& arm = *devices_.arm;
+  Gripper& gripper = *devices_.gripper;
+  const Eigen::Isometry3d table_to_base = devices_.cell->table_to_base();
+  auto in_base = [&](const Pose& p) { return Pose::from_isometry(table_to_base * p.isometry()); };
+  auto at_height = [](Pose p, double z) { p.position.z() = z; return p; };
+
+  const Pose grasp = chosen.tool_in_table;
+  const double open_width = std::min(gripper_.max_stroke, chosen.grasp.width_m + 2 * gripper_.approach_clearance + 0.01);
+  const double v = loop_.speed, a = loop_.acceleration;
+  const double grip_speed = 0.1;
+
+  if (auto s = gripper.move(open_width, grip_speed, gripper_.max_grip_force); !s) return s;
+  if (auto s = arm.move_to(in_base(at_height(grasp, grasp.position.z() + loop_.approach_height)), v, a); !s) return s;
+  if (auto s = arm.move_to(in_base(grasp), v * 0.5, a); !s) return s;
+  if (auto s = gripper.move(0.0, grip_speed, gripper_.max_grip_force); !s) return s;
+  if (auto s = arm.move_to(in_base(at_height(grasp, loop_.lift_height)), v * 0.5, a); !s) return s;
+
+  // What the grasp holds is judged after the lift: ground truth in simulation, the gripper's
+  // object detection on hardware.
+  auto truth = devices_.cell->ground_truth();
+  bool holding = false;
+  if (truth) {
+    record.lifted_ids = truth->lifted_last_attempt;
+    holding = !record.lifted_ids.empty();
+  } else {
+    auto st = gripper.status();
+    if (!st) return st.status();
+    holding = st->object_detected;
+  }
+  if (holding) {
+    Eigen::Vector3d bin = loop_.has_bin_position ? loop_.bin_position
+                                                 : devices_.cell->bin_position().value_or(Eigen::Vector3d(0, 0.4, 0.3));
+    Pose drop = grasp;
+    drop.position = bin;
+    drop.position.z() = std::max(bin.z(), loop_.lift_height);
+    if (auto s = arm.move_to(in_base(drop), v, a); !s) return s;
+  }
+  if (auto s = gripper.move(open_width, grip_speed, gripper_.max_grip_force); !s) return s;
+  if (truth) {
+    // Objects released above the bin are counted by the cell; refresh what was lifted.
+    auto after = devices_.cell->ground_truth();
+    if (after && record.lifted_ids.empty()) record.lifted_ids = after->lifted_last_attempt;
+  }
+  const std::size_t n = record.lifted_ids.size();
+  if (truth) record.outcome = n == 0 ? AttemptOutcome::None : (n == 1 ? AttemptOutcome::Success : AttemptOutcome::Double);
+  else record.outcome = holding ? AttemptOutcome::Success : AttemptOutcome::None;
+  return Status::success();
+}
+
+RunSummary PickLoop::run(const RunObserver& observer) {
+  RunSummary summary;
+  attempts_.clear();
+  planner_.reset();
+  auto truth0 = devices_.cell->ground_truth();
+  bool counted_objects = false;
+  if (truth0) {
+    summary.objects = static_cast<int>(truth0->objects_in_workspace.size());
+    counted_objects = true;
+  }
+  std::set<int> pushed_before;
+  if (truth0) pushed_before.insert(truth0->objects_out_of_workspace.begin(), truth0->objects_out_of_workspace.end());
+
+  const auto deadline = std::chrono::milliseconds(static_cast<long>(std::max(1.0, loop_.wait_for_objects_s * 1000.0)));
+  int successes = 0;
+  int empty_frames = 0;
+  auto finish = [&](StopReason reason, std::string message) {
+    summary.stop_reason = reason;
+    summary.stop_message = std::move(message);
+    return summary;
+  };
+  for (;;) {
+    if (summary.attempts >= loop_.max_attempts) {
+      finish(StopReason::AttemptLimit, "attempt limit " + std::to_string(loop_.max_attempts) + " reached");
+      break;
+    }
+    auto frame = devices_.camera->grab(deadline);
+    if (!frame) {
+      devices_.arm->stop();
+      finish(StopReason::Fault, std::string("camera: ") + frame.status().message);
+      break;
+    }
+    const auto t_plan = Clock::now();
+    PlanResult plan = planner_.plan(frame.value(),
+                                    [this](const Pose& p) { return devices_.cell->reachable(p); });
+    plan.scene.frame = &frame.value();
+    const double plan_ms = seconds_since(t_plan) * 1000.0;
+    if (!counted_objects) {
+      summary.objects = static_cast<int>(plan.scene.objects.size());
+      counted_objects = true;
+    }
+    if (observer.on_plan) observer.on_plan(plan);
+    if (plan.scene.objects.empty()) {
+      if (++empty_frames < loop_.max_empty_frames) continue;
+      auto truth = devices_.cell->ground_truth();
+      const bool nothing_left = !truth || truth->objects_in_workspace.empty();
+      finish(nothing_left ? StopReason::Cleared : StopReason::NoObjects,
+             nothing_left ? "no objects remain" : "objects remain but none is detected");
+      break;
+    }
+    empty_frames = 0;
+    if (!plan.chosen) {
+      finish(StopReason::NoFeasibleGrasp, plan.reason);
+      break;
+    }
+    AttemptRecord rec;
+    rec.number = summary.attempts + 1;
+    rec.grasp = *plan.chosen;
+    rec.target_object = plan.chosen->grasp.object_id;
+    rec.index_name = pipeline_.index_name;
+    rec.plan_ms = plan_ms;
+    rec.hypotheses_regenerated = plan.hypotheses_regenerated;
+    rec.hypotheses_reused = plan.hypotheses_reused;
+    if (auto truth = devices_.cell->ground_truth(); truth && truth->object_at)
+      rec.target_truth_id = truth->object_at(plan.chosen->grasp.centre.x(), plan.chosen->grasp.centre.y());
+    const auto t_exec = Clock::now();
+    Status s = execute(*plan.chosen, rec);
+    rec.execute_s = seconds_since(t_exec);
+    if (auto truth = devices_.cell->ground_truth()) {
+      for (int id : truth->objects_out_of_workspace)
+        if (!pushed_before.count(id)) { rec.pushed_out.push_back(id); pushed_before.insert(id); }
+    }
+    ++summary.attempts;
+    if (!s) {
+      rec.outcome = AttemptOutcome::Aborted;
+      rec.message = s.message;
+      devices_.arm->stop();
+      attempts_.push_back(rec);
+      if (observer.on_attempt) observer.on_attempt(rec, plan);
+      finish(StopReason::Fault, s.message);
+      break;
+    }
+    if (rec.outcome == AttemptOutcome::Success) ++successes;
+    summary.removed += static_cast<int>(rec.lifted_ids.size());
+    if (!devices_.cell->ground_truth() && rec.outcome == AttemptOutcome::Success) summary.removed += 1;
+    spdlog::info("attempt {}: object {} yaw {:.3f} rad width {:.4f} m {} = {:.3f} -> {}", rec.number, rec.target_object,
+                 rec.grasp.grasp.yaw_rad, rec.grasp.grasp.width_m, rec.index_name, rec.grasp.index.value, to_string(rec.outcome));
+    attempts_.push_back(rec);
+    if (observer.on_attempt) observer.on_attempt(rec, plan);
+    if (auto truth = devices_.cell->ground_truth(); truth && truth->objects_in_workspace.empty()) {
+      finish(StopReason::Cleared, "no objects remain");
+      break;
+    }
+  }
+  int left = std::max(0, summary.objects - summary.removed);
+  if (auto truth = devices_.cell->ground_truth())
+    left = static_cast<int>(truth->objects_in_workspace.size() + truth->objects_out_of_workspace.size());
+  summary.cleared = left == 0 && summary.stop_reason == StopReason::Cleared;
+  const int denom = summary.attempts + left;
+  summary.grasp_success = denom > 0 ? static_cast<double>(successes) / denom : 0.0;
+  return summary;
+}
+
+}  // namespace pilegrasp

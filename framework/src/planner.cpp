@@ -1,0 +1,158 @@
+#include <pilegrasp/planner.hpp>
+
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <numeric>
+
+namespace pilegrasp {
+
+namespace {
+using Clock = std::chrono::steady_clock;
+double ms_since(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
+}  // namespace
+
+Pose grasp_tool_pose(const GraspHypothesis& g) {
+  const Eigen::Vector3d x(std::cos(g.yaw_rad), std::sin(g.yaw_rad), 0.0);
+  const Eigen::Vector3d z(0.0, 0.0, -1.0);
+  const Eigen::Vector3d y = z.cross(x);
+  Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
+  t.linear().col(0) = x;
+  t.linear().col(1) = y;
+  t.linear().col(2) = z;
+  t.translation() = Eigen::Vector3d(g.centre.x(), g.centre.y(), g.approach_height_m);
+  return Pose::from_isometry(t);
+}
+
+Planner::Planner(Pipeline& pipeline, GripperDescription gripper, PlannerOptions options)
+    : pipeline_(pipeline), gripper_(std::move(gripper)), options_(options) {}
+
+void Planner::reset() {
+  previous_frame_.reset();
+  previous_objects_.clear();
+  previous_hypotheses_.clear();
+}
+
+PlanResult Planner::plan(const RgbdFrame& frame, const std::function<bool(const Pose&)>& reachable) {
+  const auto t_start = Clock::now();
+  PlanResult r;
+  auto t = Clock::now();
+  std::vector<DetectedObject> objects = pipeline_.segmenter->segment(frame);
+  r.timings_ms.segment = ms_since(t);
+
+  t = Clock::now();
+  if (pipeline_.change_detector) {
+    pipeline_.change_detector->detect(previous_frame_ ? &*previous_frame_ : nullptr, previous_objects_, frame, objects);
+  } else {
+    for (auto& o : objects) o.changed = true;
+  }
+  r.timings_ms.change = ms_since(t);
+
+  r.scene.frame = nullptr;  // set by the caller if it keeps the frame alive
+  r.scene.objects = std::move(objects);
+  r.scene.gripper = gripper_;
+  r.scene.reachable = reachable;
+
+  t = Clock::now();
+  std::map<int, std::vector<GraspHypothesis>> sampled;
+  for (const auto& o : r.scene.objects) {
+    auto prev = previous_hypotheses_.find(o.id);
+    std::vector<GraspHypothesis> hs;
+    if (!o.changed && prev != previous_hypotheses_.end()) {
+      hs = prev->second;
+      r.hypotheses_reused += static_cast<int>(hs.size());
+    } else {
+      if (o.polygon_m.size() < 3) continue;  // degenerate contour: no hypotheses, logged below
+      hs = pipeline_.sampler->sample(r.scene, o);
+      r.hypotheses_regenerated += static_cast<int>(hs.size());
+    }
+    sampled[o.id] = hs;
+    for (auto& h : hs) {
+      h.rejected_reason.clear();
+      h.interference_score = kNaN;
+      r.hypotheses.push_back(std::move(h));
+    }
+  }
+  r.timings_ms.sample = ms_since(t);
+
+  t = Clock::now();
+  for (auto& f : pipeline_.filters) f->apply(r.scene, r.hypotheses);
+  r.timings_ms.filter = ms_since(t);
+
+  t = Clock::now();
+  if (pipeline_.ranker) {
+    r.ranking = pipeline_.ranker->rank(r.scene, r.hypotheses);
+  } else {
+    for (const auto& o : r.scene.objects) {
+      r.ranking.object_ids.push_back(o.id);
+      r.ranking.order.push_back(o.id);
+    }
+  }
+  r.timings_ms.interference = ms_since(t);
+
+  t = Clock::now();
+  for (int object_id : r.ranking.order) {
+    const DetectedObject* obj = r.scene.find(object_id);
+    std::vector<std::size_t> candidates;
+    for (std::size_t i = 0; i < r.hypotheses.size(); ++i)
+      if (r.hypotheses[i].object_id == object_id && !r.hypotheses[i].rejected()) candidates.push_back(i);
+    if (candidates.empty()) continue;
+    std::vector<double> bound(r.hypotheses.size(), std::numeric_limits<double>::infinity());
+    if (options_.use_bounds) {
+      for (auto i : candidates) bound[i] = pipeline_.index->score_upper_bound(r.hypotheses[i].wrench_input());
+      std::stable_sort(candidates.begin(), candidates.end(), [&](auto a, auto b) { return bound[a] > bound[b]; });
+    }
+    std::optional<std::size_t> best;
+    double best_score = -std::numeric_limits<double>::infinity();
+    auto centre_distance = [&](std::size_t i) {
+      const auto& h = r.hypotheses[i];
+      return obj ? (h.centre.head<2>() - obj->centroid_m.head<2>()).norm() : 0.0;
+    };
+    for (auto i : candidates) {
+      if (options_.use_bounds && best && bound[i] < best_score - options_.tie_tolerance) break;
+      IndexResult res = pipeline_.index->evaluate(r.hypotheses[i].wrench_input());
+      ++r.exact_evaluations;
+      r.index_results[i] = res;
+      // min_index_value applies to higher-is-better indices (the paper's s >= threshold).
+      const bool feasible = res.feasible && (res.better == Better::Lower || !std::isfinite(res.value) ||
+                                             res.value >= options_.min_index_value);
+      if (!feasible) continue;
+      const double tol = options_.tie_tolerance * std::max(1.0, std::abs(best_score));
+      if (!best || res.score > best_score + tol ||
+          (std::abs(res.score - best_score) <= tol && centre_distance(i) < centre_distance(*best))) {
+        best = i;
+        best_score = std::max(best_score, res.score);
+      }
+    }
+    if (best) {
+      ChosenGrasp c;
+      c.grasp = r.hypotheses[*best];
+      c.index = r.index_results[*best];
+      c.tool_in_table = grasp_tool_pose(c.grasp);
+      r.chosen = c;
+      break;
+    }
+  }
+  r.timings_ms.robustness = ms_since(t);
+  if (!r.chosen) {
+    if (r.scene.objects.empty()) r.reason = "no objects detected";
+    else {
+      std::size_t survivors = 0;
+      for (const auto& h : r.hypotheses) survivors += h.rejected() ? 0 : 1;
+      r.reason = survivors == 0 ? "every hypothesis was rejected by a filter (" + std::to_string(r.hypotheses.size()) + " sampled)"
+                                : "no surviving grasp is feasible for the index (" + std::to_string(survivors) + " evaluated)";
+    }
+  }
+  previous_frame_ = frame;
+  previous_objects_ = r.scene.objects;
+  previous_hypotheses_ = std::move(sampled);
+  r.timings_ms.total = ms_since(t_start);
+  spdlog::debug("plan: {} objects, {} hypotheses ({} regenerated, {} reused), {} exact index evaluations, {:.2f} ms",
+                r.scene.objects.size(), r.hypotheses.size(), r.hypotheses_regenerated, r.hypotheses_reused,
+                r.exact_evaluations, r.timings_ms.total);
+  return r;
+}
+
+}  // namespace pilegrasp
