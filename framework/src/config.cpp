@@ -128,11 +128,15 @@ void merge_into(YAML::Node base, const YAML::Node& overlay, const std::string& p
     const std::string key = it->first.Scalar();
     if (path.empty() && key == "extends") continue;
     const std::string sub = join(path, key);
-    YAML::Node b = base[key];
+    // Const lookup: yaml-cpp's non-const operator[] leaves a pending undefined entry behind.
+    const YAML::Node& const_base = base;
+    YAML::Node b = const_base[key];
     if (b.IsDefined() && b.IsMap() && it->second.IsMap()) {
       merge_into(b, it->second, sub, file, origins);
     } else {
-      base[key] = it->second;
+      // Re-insert with the overlay's own key node, so the key keeps its file position.
+      if (b.IsDefined()) base.remove(key);
+      base.force_insert(it->first, it->second);
       origins.set(sub, file);
     }
   }
@@ -199,22 +203,27 @@ void apply_override(Doc& doc, const std::string& arg) {
     if (p.empty()) throw ConfigError(origin, "empty component in key path '" + path + "'");
     parts.push_back(p);
   }
-  // Walk with explicit node references (yaml-cpp proxies must not be re-seated).
+  // Walk with const lookups (yaml-cpp's non-const operator[] inserts pending entries).
   std::vector<YAML::Node> stack{doc.root};
   for (std::size_t i = 0; i + 1 < parts.size(); ++i) {
-    YAML::Node cur = stack.back();
-    YAML::Node next;
+    const YAML::Node& cur = stack.back();
     if (cur.IsSequence()) {
       std::size_t idx = 0;
       try { idx = std::stoul(parts[i]); } catch (...) { throw ConfigError(origin, "'" + parts[i] + "' is not a list index"); }
       if (idx >= cur.size()) throw ConfigError(origin, "list index " + parts[i] + " is out of range");
-      next = cur[idx];
-    } else {
-      if (!cur.IsMap() && !cur.IsNull()) throw ConfigError(origin, "'" + parts[i] + "' is inside a value that is not a map");
-      if (!cur[parts[i]].IsDefined()) cur[parts[i]] = YAML::Node(YAML::NodeType::Map);
-      next = cur[parts[i]];
+      stack.push_back(cur[idx]);
+      continue;
     }
-    stack.push_back(next);
+    if (!cur.IsMap() && !cur.IsNull()) throw ConfigError(origin, "'" + parts[i] + "' is inside a value that is not a map");
+    YAML::Node next = cur[parts[i]];
+    if (!next.IsDefined()) {
+      YAML::Node fresh(YAML::NodeType::Map);
+      YAML::Node mutable_cur = stack.back();
+      mutable_cur.force_insert(parts[i], fresh);
+      stack.push_back(fresh);
+    } else {
+      stack.push_back(next);
+    }
   }
   YAML::Node parent = stack.back();
   if (parent.IsSequence()) {
@@ -223,7 +232,9 @@ void apply_override(Doc& doc, const std::string& arg) {
     if (idx >= parent.size()) throw ConfigError(origin, "list index out of range");
     parent[idx] = value;
   } else {
-    parent[parts.back()] = value;
+    const YAML::Node& const_parent = parent;
+    if (const_parent[parts.back()].IsDefined()) parent.remove(parts.back());
+    parent.force_insert(parts.back(), value);
   }
   std::string joined;
   for (const auto& p : parts) joined = join(joined, p);

@@ -1,0 +1,240 @@
+// Test plugins: a scripted cell, camera, arm and gripper plus minimal algorithm steps, so
+// the pick loop and the loader are exercised through real shared libraries.
+#include "test_world.hpp"
+
+#include <boost/dll/alias.hpp>
+
+#include <cmath>
+#include <set>
+#include <stdexcept>
+
+using namespace pilegrasp;
+
+namespace {
+
+class ScriptedCell final : public Cell {
+ public:
+  static ParamSchema schema() {
+    return {ParamBuilder("objects").integer(3).range(0, 10).unit("1").doc("objects in the pile"),
+            ParamBuilder("invisible").boolean(false).doc("camera sees nothing (objects remain)")};
+  }
+  Eigen::Isometry3d table_to_base() const override { return Eigen::Isometry3d::Identity(); }
+  std::optional<GroundTruth> ground_truth() const override {
+    GroundTruth t;
+    for (int k : present_) t.objects_in_workspace.push_back(k);
+    t.lifted_last_attempt.assign(lifted_.begin(), lifted_.end());
+    t.object_at = [this](double x, double) -> std::optional<int> {
+      int k = test_world::object_at_x(x);
+      if (present_.count(k)) return k;
+      return std::nullopt;
+    };
+    return t;
+  }
+  std::optional<Eigen::Vector3d> bin_position() const override { return Eigen::Vector3d(0, 0.5, 0.3); }
+
+  std::set<int> present_;
+  std::set<int> lifted_;
+  bool invisible_ = false;
+  Eigen::Vector3d tool_{0, 0, 0.5};
+
+ protected:
+  void do_configure(const Parameters& p) override {
+    n_ = static_cast<int>(p.get_int("objects"));
+    invisible_ = p.get_bool("invisible");
+    do_reset(0);
+  }
+  Status do_reset(std::uint64_t) override {
+    present_.clear();
+    lifted_.clear();
+    for (int k = 0; k < n_; ++k) present_.insert(k);
+    return Status::success();
+  }
+  int n_ = 0;
+};
+
+ScriptedCell& cell_of(const PluginBase& p) {
+  auto* c = dynamic_cast<ScriptedCell*>(p.context().cell);
+  if (!c) throw std::runtime_error("test devices need the test_cell");
+  return *c;
+}
+
+class ScriptedCamera final : public Camera {
+ public:
+  static ParamSchema schema() { return {ParamBuilder("fail_after").integer(0).range(0, 1000).unit("1").doc("frames before a fault (0 = never)")}; }
+ protected:
+  void do_configure(const Parameters& p) override {
+    fail_after_ = static_cast<int>(p.get_int("fail_after"));
+    cell_of(*this);
+  }
+  Result<RgbdFrame> do_grab(std::chrono::milliseconds) override {
+    if (fail_after_ > 0 && ++frames_ > fail_after_) return Status::error(ErrorCode::Disconnected, "test camera lost");
+    ScriptedCell& c = cell_of(*this);
+    RgbdFrame f;
+    f.intrinsics = {test_world::kFrameWidth, test_world::kFrameHeight, 10, 10, 8, 2};
+    f.depth.assign(test_world::kFrameWidth * test_world::kFrameHeight, 1.0f);
+    f.color.assign(f.depth.size() * 3, 0);
+    if (!c.invisible_)
+      for (int k : c.present_) f.depth[k] = 0.5f;
+    f.has_camera_to_table = true;
+    f.sequence = static_cast<std::uint64_t>(frames_);
+    return f;
+  }
+  int fail_after_ = 0;
+  int frames_ = 0;
+};
+
+class ScriptedArm final : public Arm {
+ public:
+  static ParamSchema schema() { return {ParamBuilder("fault_on_move").integer(0).range(0, 1000).unit("1").doc("move number that faults (0 = never)")}; }
+  int moves_ = 0;
+ protected:
+  void do_configure(const Parameters& p) override { fault_on_ = static_cast<int>(p.get_int("fault_on_move")); }
+  Status do_move_to(const Pose& target, double, double) override {
+    if (fault_on_ > 0 && ++moves_ == fault_on_) return Status::error(ErrorCode::DeviceFault, "protective stop (test)");
+    cell_of(*this).tool_ = target.position;
+    return Status::success();
+  }
+  Status do_stop() override { return Status::success(); }
+  Result<ArmState> do_state() override { return ArmState{}; }
+  int fault_on_ = 0;
+};
+
+class ScriptedGripper final : public Gripper {
+ public:
+  static ParamSchema schema() { return {ParamBuilder("grasps_hold").boolean(true).doc("closing on an object lifts it")}; }
+ protected:
+  void do_configure(const Parameters& p) override { hold_ = p.get_bool("grasps_hold"); }
+  Status do_activate() override { return Status::success(); }
+  Status do_move(double width, double, double) override {
+    ScriptedCell& c = cell_of(*this);
+    if (width <= 1e-6) {  // close
+      c.lifted_.clear();
+      const int k = test_world::object_at_x(c.tool_.x());
+      if (hold_ && c.present_.count(k)) c.lifted_.insert(k);
+    } else if (!c.lifted_.empty() && c.tool_.y() > 0.4) {  // open above the bin
+      for (int k : c.lifted_) c.present_.erase(k);
+    }
+    return Status::success();
+  }
+  Result<GripperStatus> do_status() override { return GripperStatus{true, false, !cell_of(*this).lifted_.empty(), 0, 0, ""}; }
+  bool hold_ = true;
+};
+
+class DecodingSegmenter final : public Segmenter {
+ public:
+  static ParamSchema schema() { return {}; }
+ protected:
+  void do_configure(const Parameters&) override {}
+  std::vector<DetectedObject> do_segment(const RgbdFrame& f) override {
+    std::vector<DetectedObject> out;
+    for (int k = 0; k < test_world::kFrameWidth; ++k) {
+      if (!(f.depth[k] < 0.75f)) continue;
+      DetectedObject o;
+      o.id = k + 1;
+      const double x = test_world::object_x(k);
+      o.polygon_m = {{x - 0.02, -0.02}, {x + 0.02, -0.02}, {x + 0.02, 0.02}, {x - 0.02, 0.02}};
+      o.centroid_m = {x, 0, 0.02};
+      o.area_m2 = 0.0016;
+      o.top_height_m = 0.04;
+      o.volume_m3 = 0.0016 * 0.04;
+      out.push_back(o);
+    }
+    return out;
+  }
+};
+
+class PinchSampler final : public GraspSampler {
+ public:
+  static ParamSchema schema() { return {ParamBuilder("per_object").integer(2).range(1, 100).unit("1").doc("hypotheses per object")}; }
+ protected:
+  void do_configure(const Parameters& p) override { n_ = static_cast<int>(p.get_int("per_object")); }
+  std::vector<GraspHypothesis> do_sample(const Scene&, const DetectedObject& o) override {
+    std::vector<GraspHypothesis> hs;
+    for (int i = 0; i < n_; ++i) {
+      GraspHypothesis h;
+      h.object_id = o.id;
+      h.index_in_object = i;
+      const double off = 0.002 * i;
+      h.contacts[0] = {{o.centroid_m.x() - 0.02, off, 0.02}, {-1, 0, 0}};
+      h.contacts[1] = {{o.centroid_m.x() + 0.02, off, 0.02}, {1, 0, 0}};
+      h.width_m = 0.04;
+      h.centre = {o.centroid_m.x(), off, 0.02};
+      h.approach_height_m = 0.02;
+      h.object_centroid = o.centroid_m;
+      h.object_mass_kg = 0.1;
+      hs.push_back(h);
+    }
+    return hs;
+  }
+  int n_ = 2;
+};
+
+class WidthFilter final : public GraspFilter {
+ public:
+  static ParamSchema schema() { return {ParamBuilder("max_width").number(0.085).range(0, 1).unit("m").doc("drop wider grasps")}; }
+ protected:
+  void do_configure(const Parameters& p) override { max_ = p.get_double("max_width"); }
+  void do_apply(const Scene&, std::vector<GraspHypothesis>& hs) override {
+    for (auto& h : hs)
+      if (!h.rejected() && h.width_m > max_) h.rejected_reason = "test_width: wider than max_width";
+  }
+  double max_ = 0.085;
+};
+
+class ConstantIndex final : public RobustnessIndex {
+ public:
+  static ParamSchema schema() {
+    return {ParamBuilder("value").number(10).range(-1e6, 1e6).unit("N").doc("value of every grasp"),
+            ParamBuilder("bound_slack").number(1.0).range(0, 1e6).unit("N").doc("upper bound minus value")};
+  }
+  std::string unit() const override { return "N"; }
+  Better better() const override { return Better::Higher; }
+ protected:
+  void do_configure(const Parameters& p) override { value_ = p.get_double("value"); slack_ = p.get_double("bound_slack"); }
+  IndexResult do_evaluate(const GraspWrenchInput& g) override {
+    // Prefers grasps whose contacts are nearer the centroid's y, so the choice is testable.
+    const double v = value_ - std::abs(g.contacts[0].position.y() - g.centroid.y());
+    return IndexResult{v, true, v, "N", Better::Higher, v >= 0 ? "inside" : "outside"};
+  }
+  double do_score_upper_bound(const GraspWrenchInput& g) override {
+    return value_ - std::abs(g.contacts[0].position.y() - g.centroid.y()) + slack_;
+  }
+  double value_ = 10, slack_ = 1;
+};
+
+class ThrowingIndex final : public RobustnessIndex {
+ public:
+  static ParamSchema schema() { return {}; }
+  std::string unit() const override { return "1"; }
+  Better better() const override { return Better::Higher; }
+ protected:
+  void do_configure(const Parameters&) override { throw std::runtime_error("cannot open calibration table"); }
+  IndexResult do_evaluate(const GraspWrenchInput&) override { return {}; }
+};
+
+class RequiredParamSampler final : public GraspSampler {
+ public:
+  static ParamSchema schema() {
+    return {ParamBuilder("spacing").required(ParamType::Double).range(0.001, 0.1).unit("m").doc("required spacing"),
+            ParamBuilder("mode").word("fast", {"fast", "exact"}).doc("a word with choices"),
+            ParamBuilder("box").numbers({0, 0, 0, 0, 0, 0}, 6).or_type(ParamType::String).choices({"weight"}).unit("N").doc("six numbers or 'weight'"),
+            ParamBuilder("count").integer(3).range(1, 10).unit("1").doc("an integer")};
+  }
+ protected:
+  void do_configure(const Parameters&) override {}
+  std::vector<GraspHypothesis> do_sample(const Scene&, const DetectedObject&) override { return {}; }
+};
+
+}  // namespace
+
+PILEGRASP_PLUGIN_LIBRARY(
+    make_plugin_entry<ScriptedCell>("test_cell", "1.0.0", "scripted cell"),
+    make_plugin_entry<ScriptedCamera>("test_camera", "1.0.0", "scripted camera"),
+    make_plugin_entry<ScriptedArm>("test_arm", "1.0.0", "scripted arm"),
+    make_plugin_entry<ScriptedGripper>("test_gripper", "1.0.0", "scripted gripper"),
+    make_plugin_entry<DecodingSegmenter>("test_segmenter", "1.0.0", "decodes the scripted frame"),
+    make_plugin_entry<PinchSampler>("test_sampler", "1.0.0", "two pinches per object"),
+    make_plugin_entry<WidthFilter>("test_width_filter", "1.0.0", "width filter"),
+    make_plugin_entry<ConstantIndex>("test_index", "1.0.0", "constant index"),
+    make_plugin_entry<ThrowingIndex>("test_throwing_index", "1.0.0", "throws in configure"),
+    make_plugin_entry<RequiredParamSampler>("test_schema_sampler", "1.0.0", "schema corner cases"))

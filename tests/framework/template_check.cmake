@@ -1,0 +1,33 @@
+# Installs the framework into a scratch prefix, builds examples/plugin_template out of tree
+# against it with find_package(pilegrasp), and checks that the host loads the plugin.
+file(REMOVE_RECURSE ${WORK_DIR})
+file(MAKE_DIRECTORY ${WORK_DIR})
+set(prefix ${WORK_DIR}/prefix)
+execute_process(COMMAND ${CMAKE_COMMAND} --install ${BINARY_DIR} --prefix ${prefix} --component Unspecified
+  RESULT_VARIABLE rc OUTPUT_QUIET)
+if(NOT rc EQUAL 0)
+  message(FATAL_ERROR "install failed: ${rc}")
+endif()
+execute_process(COMMAND ${CMAKE_COMMAND} -S ${SOURCE_DIR}/examples/plugin_template -B ${WORK_DIR}/build
+  -DCMAKE_PREFIX_PATH=${prefix} -DCMAKE_BUILD_TYPE=Release RESULT_VARIABLE rc)
+if(NOT rc EQUAL 0)
+  message(FATAL_ERROR "configure of the template failed: ${rc}")
+endif()
+execute_process(COMMAND ${CMAKE_COMMAND} --build ${WORK_DIR}/build RESULT_VARIABLE rc)
+if(NOT rc EQUAL 0)
+  message(FATAL_ERROR "build of the template failed: ${rc}")
+endif()
+execute_process(COMMAND ${prefix}/bin/pilegrasp --plugin-path ${WORK_DIR}/build plugins --json
+  OUTPUT_VARIABLE out RESULT_VARIABLE rc)
+if(NOT rc EQUAL 0)
+  message(FATAL_ERROR "pilegrasp plugins failed: ${rc}")
+endif()
+string(FIND "${out}" "\"name\": \"template_centroid_distance\"" pos)
+if(pos EQUAL -1)
+  message(FATAL_ERROR "the template plugin was not listed:\n${out}")
+endif()
+string(FIND "${out}" "\"rejected\": []" pos2)
+if(pos2 EQUAL -1)
+  message(FATAL_ERROR "a library was rejected:\n${out}")
+endif()
+message(STATUS "template plugin built out of tree and loaded")

@@ -1,0 +1,137 @@
+#include <catch2/catch.hpp>
+
+#include "test_util.hpp"
+
+#include <pilegrasp/host.hpp>
+
+using namespace pilegrasp;
+using test_util::TempDir;
+
+namespace {
+
+struct LoopRun {
+  RunSummary summary;
+  std::vector<AttemptRecord> attempts;
+};
+
+LoopRun run_loop(const std::vector<std::string>& sets) {
+  TempDir d;
+  const std::string cfg = d.write("loop.yaml", std::string("plugin_paths: [") + TEST_PLUGINS_GOOD + "]\n" + R"(
+pipeline:
+  segmenter: { plugin: test_segmenter }
+  sampler: { plugin: test_sampler, params: { per_object: 3 } }
+  filters: [ { plugin: test_width_filter } ]
+  index: { plugin: test_index, params: { value: 10 } }
+devices:
+  cell: { plugin: test_cell, params: { objects: 3 } }
+  camera: { plugin: test_camera }
+  arm: { plugin: test_arm }
+  gripper: { plugin: test_gripper }
+safety:
+  workspace_min: [-1, -1, -0.1]
+  workspace_max: [1, 1, 1]
+loop:
+  max_attempts: 10
+  wait_for_objects_s: 0.1
+  max_empty_frames: 2
+)");
+  Host host = load_host(cfg, sets);
+  Pipeline pipeline = build_pipeline(host, 1);
+  Devices devices = build_devices(host, 1);
+  PickLoop loop(pipeline, devices, host.config.gripper.value_or(GripperDescription{}), host.config.loop);
+  LoopRun r;
+  r.summary = loop.run();
+  r.attempts = loop.attempts();
+  return r;
+}
+
+}  // namespace
+
+TEST_CASE("pick loop: clears the pile and stops with 'cleared'") {
+  auto r = run_loop({});
+  CHECK(r.summary.stop_reason == StopReason::Cleared);
+  CHECK(r.summary.cleared);
+  CHECK(r.summary.objects == 3);
+  CHECK(r.summary.removed == 3);
+  CHECK(r.summary.attempts == 3);
+  CHECK(r.summary.grasp_success == Approx(1.0));
+  REQUIRE(r.attempts.size() == 3);
+  for (const auto& a : r.attempts) {
+    CHECK(a.outcome == AttemptOutcome::Success);
+    REQUIRE(a.target_truth_id);
+    CHECK(a.lifted_ids == std::vector<int>{*a.target_truth_id});
+    // The index prefers the hypothesis through the centroid (offset 0).
+    CHECK(a.grasp.grasp.index_in_object == 0);
+  }
+}
+
+TEST_CASE("pick loop: objects remaining but not seen stop with 'no_objects'") {
+  auto r = run_loop({"devices.cell.params.invisible=true"});
+  CHECK(r.summary.stop_reason == StopReason::NoObjects);
+  CHECK_FALSE(r.summary.cleared);
+  CHECK(r.summary.attempts == 0);
+}
+
+TEST_CASE("pick loop: no feasible grasp stops with its reason") {
+  auto r = run_loop({"pipeline.index.params.value=-5"});
+  CHECK(r.summary.stop_reason == StopReason::NoFeasibleGrasp);
+  CHECK(r.summary.attempts == 0);
+  CHECK(r.summary.stop_message.find("feasible") != std::string::npos);
+  auto f = run_loop({"pipeline.filters.0.params.max_width=0.01"});
+  CHECK(f.summary.stop_reason == StopReason::NoFeasibleGrasp);
+  CHECK(f.summary.stop_message.find("rejected by a filter") != std::string::npos);
+}
+
+TEST_CASE("pick loop: failing grasps stop at the attempt limit") {
+  auto r = run_loop({"devices.gripper.params.grasps_hold=false", "loop.max_attempts=4"});
+  CHECK(r.summary.stop_reason == StopReason::AttemptLimit);
+  CHECK(r.summary.attempts == 4);
+  CHECK(r.summary.removed == 0);
+  // Paper's success: successes / (attempts + objects left) = 0 / (4 + 3).
+  CHECK(r.summary.grasp_success == Approx(0.0));
+  for (const auto& a : r.attempts) CHECK(a.outcome == AttemptOutcome::None);
+}
+
+TEST_CASE("pick loop: a device fault stops the loop, keeping the attempt record") {
+  auto r = run_loop({"devices.arm.params.fault_on_move=5"});  // first attempt succeeds (4 moves), second faults
+  CHECK(r.summary.stop_reason == StopReason::Fault);
+  CHECK(r.summary.stop_message.find("protective stop") != std::string::npos);
+  REQUIRE(r.attempts.size() == 2);
+  CHECK(r.attempts[0].outcome == AttemptOutcome::Success);
+  CHECK(r.attempts[1].outcome == AttemptOutcome::Aborted);
+  auto c = run_loop({"devices.camera.params.fail_after=1"});
+  CHECK(c.summary.stop_reason == StopReason::Fault);
+  CHECK(c.summary.stop_message.find("camera") != std::string::npos);
+}
+
+TEST_CASE("pick loop: the safety envelope refuses moves before they reach the arm") {
+  auto r = run_loop({"safety.workspace_max=[0.15, 1, 1]"});  // object 2 and 3 lie beyond x = 0.15
+  CHECK(r.summary.stop_reason == StopReason::Fault);
+  CHECK(r.summary.stop_message.find("outside the workspace") != std::string::npos);
+}
+
+TEST_CASE("planner: bounds skip exact evaluations that cannot change the choice") {
+  TempDir d;
+  const std::string cfg = d.write("p.yaml", std::string("plugin_paths: [") + TEST_PLUGINS_GOOD + "]\n" + R"(
+pipeline:
+  segmenter: { plugin: test_segmenter }
+  sampler: { plugin: test_sampler, params: { per_object: 20 } }
+  index: { plugin: test_index, params: { value: 10, bound_slack: 0 } }
+)");
+  Host host = load_host(cfg, {});
+  Pipeline pipeline = build_pipeline(host, 1);
+  RgbdFrame f;
+  f.intrinsics = {16, 4, 10, 10, 8, 2};
+  f.depth.assign(64, 1.0f);
+  f.depth[0] = 0.5f;
+  Planner with_bounds(pipeline, GripperDescription{}, PlannerOptions{0.0, true, 1e-9});
+  auto a = with_bounds.plan(f);
+  Planner without(pipeline, GripperDescription{}, PlannerOptions{0.0, false, 1e-9});
+  auto b = without.plan(f);
+  REQUIRE(a.chosen);
+  REQUIRE(b.chosen);
+  CHECK(a.chosen->grasp.index_in_object == b.chosen->grasp.index_in_object);
+  CHECK(b.exact_evaluations == 20);
+  // The bounds are tight here: hypothesis 0 attains its bound and no other bound beats it.
+  CHECK(a.exact_evaluations == 1);
+}
