@@ -1,0 +1,21 @@
+# Grasping (issue 5): parallel-line hypotheses, stroke / finger-collision / reachability /
+# friction-cone filters, interference ranking. All polygon operations use GEOS's C API
+# (geos_c.h, reentrant _r functions), which stays inside the .cpp files.
+find_package(GEOS 3.10 REQUIRED)
+
+pilegrasp_add_algorithm_library(pilegrasp_grasping
+  SOURCES src/geos_util.cpp src/parallel_lines.cpp src/filters.cpp src/interference.cpp
+  PRIVATE_LIBS GEOS::geos_c
+  INCLUDE ${CMAKE_CURRENT_SOURCE_DIR}/include)
+
+pilegrasp_add_plugin(pilegrasp_grasping_plugins SOURCES src/plugin_shim.cpp LIBS pilegrasp_grasping)
+
+if(PILEGRASP_BUILD_BENCHMARKS)
+  find_package(benchmark QUIET)
+  if(benchmark_FOUND)
+    add_executable(bench_grasping bench/bench_grasping.cpp)
+    target_link_libraries(bench_grasping PRIVATE pilegrasp_grasping benchmark::benchmark)
+    set_target_properties(bench_grasping PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+    pilegrasp_target_defaults(bench_grasping)
+  endif()
+endif()

@@ -1,0 +1,152 @@
+// §4.3 filters: stroke, finger collision with neighbours, reachability, friction cone.
+#include "geos_util.hpp"
+
+#include <pilegrasp/grasping/grasping.hpp>
+#include <pilegrasp/planner.hpp>
+#include <pilegrasp/status.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <numbers>
+#include <string>
+
+namespace pilegrasp::grasping {
+
+namespace {
+
+std::string metres(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.4f", v);
+  return buf;
+}
+
+std::string degrees(double rad) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.1f", rad * 180.0 / std::numbers::pi);
+  return buf;
+}
+
+Eigen::Vector2d closing_direction(const GraspHypothesis& g) { return {std::cos(g.yaw_rad), std::sin(g.yaw_rad)}; }
+
+}  // namespace
+
+bool within_stroke(const GraspHypothesis& grasp, const GripperDescription& gripper) {
+  return grasp.width_m <= gripper.max_stroke && grasp.width_m >= gripper.min_stroke;
+}
+
+int apply_stroke_filter(const GripperDescription& gripper, std::vector<GraspHypothesis>& hypotheses) {
+  int rejected = 0;
+  for (auto& g : hypotheses) {
+    if (g.rejected()) continue;
+    if (g.width_m > gripper.max_stroke) {
+      g.rejected_reason = "stroke: width " + metres(g.width_m) + " m exceeds max_stroke " + metres(gripper.max_stroke) + " m";
+      ++rejected;
+    } else if (g.width_m < gripper.min_stroke) {
+      g.rejected_reason = "stroke: width " + metres(g.width_m) + " m is below min_stroke " + metres(gripper.min_stroke) + " m";
+      ++rejected;
+    }
+  }
+  return rejected;
+}
+
+FingerPads finger_pads(const GraspHypothesis& grasp, const GripperDescription& gripper) {
+  const Eigen::Vector2d d = closing_direction(grasp);
+  const Eigen::Vector2d across(-d.y(), d.x());
+  const double half_w = 0.5 * gripper.finger_width;
+  const double near = gripper.approach_clearance;
+  const double far = gripper.approach_clearance + gripper.finger_thickness;
+  const Eigen::Vector2d c1 = grasp.contacts[0].position.head<2>();
+  const Eigen::Vector2d c2 = grasp.contacts[1].position.head<2>();
+  FingerPads pads;
+  // Pad 1 lies behind contact 1 (towards -d), pad 2 beyond contact 2 (towards +d); both
+  // listed counter-clockwise in the (d, across) frame, which is right-handed.
+  pads.footprints[0] = {c1 - far * d - half_w * across, c1 - near * d - half_w * across,
+                        c1 - near * d + half_w * across, c1 - far * d + half_w * across};
+  pads.footprints[1] = {c2 + near * d - half_w * across, c2 + far * d - half_w * across,
+                        c2 + far * d + half_w * across, c2 + near * d + half_w * across};
+  pads.bottom_z = grasp.approach_height_m;
+  return pads;
+}
+
+int apply_finger_collision_filter(const Scene& scene, std::vector<GraspHypothesis>& hypotheses,
+                                  const FingerCollisionOptions& options) {
+  detail::Geos geos;
+  const detail::SceneShapes shapes = detail::make_scene_shapes(geos, scene);
+  const double reach = detail::pad_reach(scene.gripper);
+  detail::PadDistance pad_distance(geos, shapes);
+  // Per object, the objects a pad of its grasps can touch at all: a pad point is within
+  // `reach` of the contact, so farther objects need no GEOS query.
+  std::vector<std::vector<std::size_t>> candidates(shapes.shapes.size());
+  for (std::size_t i = 0; i < shapes.shapes.size(); ++i)
+    for (std::size_t j = 0; j < shapes.shapes.size(); ++j)
+      if (i == j ? options.include_own_object : shapes.gap[i][j] <= reach) candidates[i].push_back(j);
+  int rejected = 0;
+  for (auto& g : hypotheses) {
+    if (g.rejected()) continue;
+    const std::size_t row = shapes.row(g.object_id, "finger_collision", g.index_in_object);
+    if (candidates[row].empty()) continue;
+    const FingerPads pads = finger_pads(g, scene.gripper);
+    for (int f = 0; f < 2 && !g.rejected(); ++f) {
+      detail::GeometryPtr pad;  // built only when a bounding box says it may overlap
+      const detail::Bounds pad_bounds = detail::Bounds::of(pads.footprints[static_cast<std::size_t>(f)]);
+      for (const std::size_t j : candidates[row]) {
+        const detail::ObjectShape& s = shapes.shapes[j];
+        if (!(s.top_height > pads.bottom_z)) continue;  // the pad passes above it
+        if (detail::Bounds::gap(pad_bounds, s.bounds) > 0) continue;
+        if (!pad) pad = detail::pad_geometry(geos, pads.footprints[static_cast<std::size_t>(f)]);
+        if (!geos.intersects(s.prepared.get(), pad.get())) continue;
+        const double depth =
+            -pad_distance.signed_distance(pad.get(), pads.footprints[static_cast<std::size_t>(f)], g.yaw_rad, j);
+        g.rejected_reason = "finger_collision: finger " + std::to_string(f + 1) + " overlaps " +
+                            (j == row ? std::string("its own object ") : std::string("object ")) +
+                            std::to_string(s.id) + " (penetration " + metres(depth) + " m)";
+        ++rejected;
+        break;
+      }
+    }
+  }
+  return rejected;
+}
+
+int apply_reachability_filter(const Scene& scene, std::vector<GraspHypothesis>& hypotheses) {
+  if (!scene.reachable) return 0;
+  int rejected = 0;
+  for (auto& g : hypotheses) {
+    if (g.rejected()) continue;
+    if (!scene.reachable(grasp_tool_pose(g))) {
+      g.rejected_reason = "reachability: no inverse-kinematics solution for the tool pose at (" + metres(g.centre.x()) +
+                          ", " + metres(g.centre.y()) + ", " + metres(g.centre.z()) + ") m, yaw " +
+                          degrees(g.yaw_rad) + " deg";
+      ++rejected;
+    }
+  }
+  return rejected;
+}
+
+int apply_friction_cone_filter(const Scene& scene, std::vector<GraspHypothesis>& hypotheses,
+                               const FrictionConeOptions& options) {
+  const double limit =
+      std::atan(scene.gripper.friction_coefficient) - options.angle_margin_deg * std::numbers::pi / 180.0;
+  int rejected = 0;
+  for (auto& g : hypotheses) {
+    if (g.rejected()) continue;
+    const Eigen::Vector2d d = closing_direction(g);
+    // Pad 1 pushes along +d, pad 2 along -d; each push must lie within the contact's cone
+    // around its inward normal -u_i.
+    const std::array<Eigen::Vector2d, 2> push{d, -d};
+    for (int c = 0; c < 2; ++c) {
+      const Eigen::Vector2d inward = -g.contacts[static_cast<std::size_t>(c)].normal.head<2>().normalized();
+      const double angle = std::acos(std::clamp(inward.dot(push[static_cast<std::size_t>(c)]), -1.0, 1.0));
+      if (angle > limit) {
+        g.rejected_reason = "friction_cone: contact " + std::to_string(c + 1) + " normal is " + degrees(angle) +
+                            " deg from the closing direction (limit " + degrees(limit) + " deg)";
+        ++rejected;
+        break;
+      }
+    }
+  }
+  return rejected;
+}
+
+}  // namespace pilegrasp::grasping

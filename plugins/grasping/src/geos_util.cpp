@@ -1,0 +1,263 @@
+#include "geos_util.hpp"
+
+#include <pilegrasp/status.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+namespace pilegrasp::grasping::detail {
+
+namespace {
+
+// The reentrant handler receives the already formatted message.
+void on_geos_error(const char* message, void* userdata) {
+  *static_cast<std::string*>(userdata) = message ? message : "(no message)";
+}
+
+/// Vertices without the closing duplicate (callers may pass open or closed rings).
+std::size_t open_size(const Polygon2d& ring) {
+  std::size_t n = ring.size();
+  if (n >= 2 && ring.front() == ring.back()) --n;
+  return n;
+}
+
+}  // namespace
+
+Geos::Geos() : handle_(GEOS_init_r()) {
+  if (!handle_) throw std::runtime_error("GEOS_init_r failed");
+  GEOSContext_setErrorMessageHandler_r(handle_, on_geos_error, &last_error_);
+}
+
+Geos::~Geos() { GEOS_finish_r(handle_); }
+
+void Geos::fail(const char* operation) const {
+  throw std::runtime_error(std::string("GEOS ") + operation + " failed: " +
+                           (last_error_.empty() ? "(no message)" : last_error_));
+}
+
+GeometryPtr Geos::own(GEOSGeometry* g, const char* operation) const {
+  if (!g) fail(operation);
+  return GeometryPtr(g, GeometryDeleter{handle_});
+}
+
+PreparedPtr Geos::prepare(const GEOSGeometry* g) const {
+  const GEOSPreparedGeometry* p = GEOSPrepare_r(handle_, g);
+  if (!p) fail("GEOSPrepare");
+  return PreparedPtr(p, PreparedDeleter{handle_});
+}
+
+GEOSCoordSequence* Geos::ring_sequence(const Polygon2d& ring, const std::string& where) const {
+  const std::size_t n = open_size(ring);
+  if (n < 3) throw InputError(where + ": needs at least 3 vertices, has " + std::to_string(n));
+  std::vector<double> xy;
+  xy.reserve(2 * (n + 1));
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!std::isfinite(ring[i].x()) || !std::isfinite(ring[i].y()))
+      throw InputError(where + ": vertex " + std::to_string(i) + " is not finite");
+    xy.push_back(ring[i].x());
+    xy.push_back(ring[i].y());
+  }
+  xy.push_back(ring[0].x());
+  xy.push_back(ring[0].y());
+  GEOSCoordSequence* seq = GEOSCoordSeq_copyFromBuffer_r(handle_, xy.data(), n + 1, 0, 0);
+  if (!seq) fail("GEOSCoordSeq_copyFromBuffer");
+  return seq;
+}
+
+GeometryPtr Geos::polygon(const Polygon2d& outer, const std::vector<Polygon2d>& holes, const std::string& where) const {
+  GEOSGeometry* shell = GEOSGeom_createLinearRing_r(handle_, ring_sequence(outer, where + ".polygon_m"));
+  if (!shell) fail("GEOSGeom_createLinearRing");
+  std::vector<GEOSGeometry*> hole_rings;
+  hole_rings.reserve(holes.size());
+  try {
+    for (std::size_t i = 0; i < holes.size(); ++i) {
+      GEOSGeometry* r = GEOSGeom_createLinearRing_r(
+          handle_, ring_sequence(holes[i], where + ".holes_m[" + std::to_string(i) + "]"));
+      if (!r) fail("GEOSGeom_createLinearRing");
+      hole_rings.push_back(r);
+    }
+  } catch (...) {
+    GEOSGeom_destroy_r(handle_, shell);
+    for (GEOSGeometry* r : hole_rings) GEOSGeom_destroy_r(handle_, r);
+    throw;
+  }
+  // The polygon takes ownership of the rings.
+  return own(GEOSGeom_createPolygon_r(handle_, shell, hole_rings.data(), static_cast<unsigned>(hole_rings.size())),
+             "GEOSGeom_createPolygon");
+}
+
+GeometryPtr Geos::point(double x, double y) const {
+  return own(GEOSGeom_createPointFromXY_r(handle_, x, y), "GEOSGeom_createPointFromXY");
+}
+
+bool Geos::ring_is_ccw(const Polygon2d& ring) const {
+  GEOSCoordSequence* seq = ring_sequence(ring, "ring");
+  char ccw = 0;
+  const int ok = GEOSCoordSeq_isCCW_r(handle_, seq, &ccw);
+  GEOSCoordSeq_destroy_r(handle_, seq);
+  if (!ok) fail("GEOSCoordSeq_isCCW");
+  return ccw != 0;
+}
+
+double Geos::distance(const GEOSGeometry* a, const GEOSGeometry* b) const {
+  double d = 0;
+  if (!GEOSDistance_r(handle_, a, b, &d)) fail("GEOSDistance");
+  return d;
+}
+
+double Geos::distance(const GEOSPreparedGeometry* a, const GEOSGeometry* b) const {
+  double d = 0;
+  if (!GEOSPreparedDistance_r(handle_, a, b, &d)) fail("GEOSPreparedDistance");
+  return d;
+}
+
+bool Geos::distance_within(const GEOSPreparedGeometry* a, const GEOSGeometry* b, double d) const {
+  const char r = GEOSPreparedDistanceWithin_r(handle_, a, b, d);
+  if (r == 2) fail("GEOSPreparedDistanceWithin");
+  return r == 1;
+}
+
+bool Geos::intersects(const GEOSPreparedGeometry* a, const GEOSGeometry* b) const {
+  const char r = GEOSPreparedIntersects_r(handle_, a, b);
+  if (r == 2) fail("GEOSPreparedIntersects");
+  return r == 1;
+}
+
+bool Geos::contains(const GEOSPreparedGeometry* a, const GEOSGeometry* b) const {
+  const char r = GEOSPreparedContains_r(handle_, a, b);
+  if (r == 2) fail("GEOSPreparedContains");
+  return r == 1;
+}
+
+double Geos::area(const GEOSGeometry* g) const {
+  double a = 0;
+  if (!GEOSArea_r(handle_, g, &a)) fail("GEOSArea");
+  return a;
+}
+
+ObjectShape make_object_shape(const Geos& geos, const DetectedObject& object) {
+  ObjectShape shape;
+  shape.id = object.id;
+  shape.top_height = object.top_height_m;
+  const std::string where = "object " + std::to_string(object.id);
+  shape.polygon = geos.polygon(object.polygon_m, object.holes_m, where);
+  const char valid = GEOSisValid_r(geos.handle(), shape.polygon.get());
+  if (valid == 2) geos.fail("GEOSisValid");
+  if (!valid) {
+    // Contours traced from masks can touch themselves; repair rather than mis-answer.
+    shape.polygon = geos.own(GEOSMakeValid_r(geos.handle(), shape.polygon.get()), "GEOSMakeValid");
+  }
+  shape.prepared = geos.prepare(shape.polygon.get());
+  shape.boundary = geos.own(GEOSBoundary_r(geos.handle(), shape.polygon.get()), "GEOSBoundary");
+  shape.prepared_boundary = geos.prepare(shape.boundary.get());
+  GEOSContextHandle_t h = geos.handle();
+  if (!GEOSGeom_getXMin_r(h, shape.polygon.get(), &shape.bounds.xmin) ||
+      !GEOSGeom_getYMin_r(h, shape.polygon.get(), &shape.bounds.ymin) ||
+      !GEOSGeom_getXMax_r(h, shape.polygon.get(), &shape.bounds.xmax) ||
+      !GEOSGeom_getYMax_r(h, shape.polygon.get(), &shape.bounds.ymax))
+    geos.fail("GEOSGeom_getXMin/YMin/XMax/YMax");
+  return shape;
+}
+
+Bounds Bounds::of(const Polygon2d& p) {
+  Bounds b{INFINITY, INFINITY, -INFINITY, -INFINITY};
+  for (const auto& v : p) {
+    b.xmin = std::min(b.xmin, v.x()); b.ymin = std::min(b.ymin, v.y());
+    b.xmax = std::max(b.xmax, v.x()); b.ymax = std::max(b.ymax, v.y());
+  }
+  return b;
+}
+
+SceneShapes make_scene_shapes(const Geos& geos, const Scene& scene) {
+  SceneShapes s;
+  const std::size_t n = scene.objects.size();
+  s.shapes.reserve(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    for (std::size_t j = 0; j < i; ++j)
+      if (scene.objects[j].id == scene.objects[i].id)
+        throw InputError("scene: two objects share id " + std::to_string(scene.objects[i].id));
+    s.shapes.push_back(make_object_shape(geos, scene.objects[i]));
+  }
+  s.gap.assign(n, std::vector<double>(n, 0.0));
+  for (std::size_t i = 0; i < n; ++i)
+    for (std::size_t j = i + 1; j < n; ++j) s.gap[i][j] = s.gap[j][i] = Bounds::gap(s.shapes[i].bounds, s.shapes[j].bounds);
+  return s;
+}
+
+std::size_t SceneShapes::row(int object_id, const std::string& who, int hypothesis_index) const {
+  for (std::size_t i = 0; i < shapes.size(); ++i)
+    if (shapes[i].id == object_id) return i;
+  throw InputError(who + ": hypothesis " + std::to_string(hypothesis_index) + " names object " +
+                   std::to_string(object_id) + ", which is not in the scene");
+}
+
+double pad_reach(const GripperDescription& gripper) {
+  return std::hypot(gripper.approach_clearance + gripper.finger_thickness, 0.5 * gripper.finger_width);
+}
+
+GeometryPtr pad_geometry(const Geos& geos, const Polygon2d& footprint) {
+  return geos.polygon(footprint, {}, "finger pad");
+}
+
+namespace {
+struct Rotation {
+  double c, s;  // cos and sin of the grasp direction
+};
+int to_grasp_frame(double* x, double* y, void* userdata) {
+  const auto* r = static_cast<const Rotation*>(userdata);
+  const double u = *x * r->c + *y * r->s;
+  const double v = -*x * r->s + *y * r->c;
+  *x = u;
+  *y = v;
+  return 1;
+}
+}  // namespace
+
+const PadDistance::Rotated& PadDistance::rotated(std::size_t row, double yaw) {
+  const auto key = std::make_pair(row, yaw);
+  auto it = cache_.find(key);
+  if (it != cache_.end()) return it->second;
+  Rotation r{std::cos(yaw), std::sin(yaw)};
+  Rotated out;
+  out.polygon = geos_.own(GEOSGeom_transformXY_r(geos_.handle(), shapes_.shapes[row].polygon.get(), to_grasp_frame, &r),
+                          "GEOSGeom_transformXY");
+  out.boundary = geos_.own(GEOSBoundary_r(geos_.handle(), out.polygon.get()), "GEOSBoundary");
+  out.prepared_boundary = geos_.prepare(out.boundary.get());
+  return cache_.emplace(key, std::move(out)).first->second;
+}
+
+double PadDistance::signed_distance(const GEOSGeometry* pad, const Polygon2d& footprint, double yaw, std::size_t row) {
+  const ObjectShape& object = shapes_.shapes[row];
+  // Apart, the nearest points lie on the object's boundary; the prepared boundary answers
+  // that faster than the prepared polygon (which re-tests containment).
+  if (!geos_.intersects(object.prepared.get(), pad)) return geos_.distance(object.prepared_boundary.get(), pad);
+  GEOSContextHandle_t h = geos_.handle();
+  // In the grasp frame the pad is the axis-aligned box of its rotated corners.
+  Rotation r{std::cos(yaw), std::sin(yaw)};
+  Polygon2d local;
+  for (Eigen::Vector2d p : footprint) {
+    to_grasp_frame(&p.x(), &p.y(), &r);
+    local.push_back(p);
+  }
+  const Bounds box = Bounds::of(local);
+  const Rotated& obj = rotated(row, yaw);
+  GeometryPtr overlap = geos_.own(GEOSClipByRect_r(h, obj.polygon.get(), box.xmin, box.ymin, box.xmax, box.ymax),
+                                  "GEOSClipByRect");
+  GeometryPtr vertices = geos_.own(GEOSGeom_extractUniquePoints_r(h, overlap.get()), "GEOSGeom_extractUniquePoints");
+  GeometryPtr pad_local = geos_.polygon({{box.xmin, box.ymin}, {box.xmax, box.ymin}, {box.xmax, box.ymax}, {box.xmin, box.ymax}},
+                                        {}, "finger pad");
+  GeometryPtr pad_boundary = geos_.own(GEOSBoundary_r(h, pad_local.get()), "GEOSBoundary");
+  double depth = 0.0;
+  const int n = GEOSGetNumGeometries_r(h, vertices.get());
+  for (int i = 0; i < n; ++i) {
+    const GEOSGeometry* v = GEOSGetGeometryN_r(h, vertices.get(), i);
+    // A vertex of the overlap lies on at least one of the two boundaries, so one of these is 0.
+    const double to_pad = geos_.distance(pad_boundary.get(), v);
+    const double to_object = geos_.distance(obj.prepared_boundary.get(), v);
+    depth = std::max(depth, std::max(to_pad, to_object));
+  }
+  return -depth;
+}
+
+}  // namespace pilegrasp::grasping::detail

@@ -1,0 +1,443 @@
+// Hand-checkable geometry for the grasping library (issue 5): parallel-line hypotheses,
+// filters and the interference ranking. Objects are built directly as DetectedObject values.
+#include <catch2/catch.hpp>
+#include <pilegrasp/grasping/grasping.hpp>
+#include <pilegrasp/status.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <string>
+
+using namespace pilegrasp;
+namespace g = pilegrasp::grasping;
+
+namespace {
+
+// Geometry here is built from exact decimal coordinates; GEOS intersections and distances
+// are exact to a few ulps of 0.1 m, so 1e-9 m is a generous tolerance.
+constexpr double kTol = 1e-9;
+
+Polygon2d box(double x0, double y0, double x1, double y1) { return {{x0, y0}, {x1, y0}, {x1, y1}, {x0, y1}}; }
+
+Polygon2d circle(double cx, double cy, double r, int n, bool ccw = true) {
+  Polygon2d p;
+  for (int i = 0; i < n; ++i) {
+    const double a = (ccw ? 1 : -1) * 2 * std::numbers::pi * i / n;
+    p.emplace_back(cx + r * std::cos(a), cy + r * std::sin(a));
+  }
+  return p;
+}
+
+DetectedObject object(int id, Polygon2d outer, double top, std::vector<Polygon2d> holes = {}) {
+  DetectedObject o;
+  o.id = id;
+  o.polygon_m = std::move(outer);
+  o.holes_m = std::move(holes);
+  o.top_height_m = top;
+  double cx = 0, cy = 0;
+  for (const auto& p : o.polygon_m) { cx += p.x(); cy += p.y(); }
+  o.centroid_m = Eigen::Vector3d(cx / o.polygon_m.size(), cy / o.polygon_m.size(), top / 2);
+  o.area_m2 = 0;  // not used by the library (GEOS computes the area)
+  o.volume_m3 = 1e-4;
+  return o;
+}
+
+std::vector<GraspHypothesis> sample_all(const Scene& scene, const g::ParallelLinesOptions& opt = {}) {
+  std::vector<GraspHypothesis> all;
+  for (const auto& o : scene.objects) {
+    auto h = g::sample_parallel_lines(o, opt);
+    all.insert(all.end(), h.begin(), h.end());
+  }
+  return all;
+}
+
+Eigen::Vector2d closing(const GraspHypothesis& h) { return {std::cos(h.yaw_rad), std::sin(h.yaw_rad)}; }
+
+bool near_angle(double yaw, double deg) { return std::abs(yaw - deg * std::numbers::pi / 180) < 1e-9; }
+
+}  // namespace
+
+TEST_CASE("a rectangle gives hypotheses perpendicular to its sides and none across the diagonal beyond the stroke") {
+  // 60 x 70 mm: both sides fit the 85 mm stroke, the 92 mm diagonal does not.
+  Scene scene;
+  scene.objects.push_back(object(1, box(-0.03, -0.035, 0.03, 0.035), 0.05));
+  auto hyps = sample_all(scene);
+  REQUIRE(!hyps.empty());
+
+  int across_x = 0, across_y = 0, beyond_stroke = 0;
+  for (const auto& h : hyps) {
+    const Eigen::Vector2d d = closing(h);
+    // Fingers close into material and the contacts lie on the contour.
+    CHECK(h.contacts[0].normal.head<2>().dot(d) < 0);
+    CHECK(h.contacts[1].normal.head<2>().dot(d) > 0);
+    CHECK(h.yaw_rad >= 0);
+    CHECK(h.yaw_rad < std::numbers::pi);
+    CHECK((h.contacts[1].position - h.contacts[0].position).head<2>().norm() == Approx(h.width_m).margin(kTol));
+    if (near_angle(h.yaw_rad, 0)) {
+      ++across_x;
+      CHECK(h.width_m == Approx(0.06).margin(kTol));
+      CHECK(h.contacts[0].normal.x() == Approx(-1).margin(kTol));
+      CHECK(h.contacts[1].normal.x() == Approx(1).margin(kTol));
+    }
+    if (near_angle(h.yaw_rad, 90)) {
+      ++across_y;
+      CHECK(h.width_m == Approx(0.07).margin(kTol));
+      CHECK(h.contacts[0].normal.y() == Approx(-1).margin(kTol));
+      CHECK(h.contacts[1].normal.y() == Approx(1).margin(kTol));
+    }
+    if (h.width_m > 0.085) ++beyond_stroke;
+    // Grasp pose: height = top - grasp_depth, centroid at half the top height, mass from density.
+    CHECK(h.approach_height_m == Approx(0.03).margin(kTol));
+    CHECK(h.object_centroid.x() == Approx(0).margin(kTol));
+    CHECK(h.object_centroid.z() == Approx(0.025).margin(kTol));
+    CHECK(h.object_mass_kg == Approx(500 * 1e-4));
+  }
+  // 70 mm / 5 mm spacing = 14 lines at 0 deg (one through the centroid), 12 at 90 deg.
+  CHECK(across_x >= 13);
+  CHECK(across_y >= 11);
+  REQUIRE(beyond_stroke > 0);  // the near-diagonal lines exist before filtering
+
+  GripperDescription gripper;  // Robotiq 2F-85 defaults: 85 mm stroke
+  const int rejected = g::apply_stroke_filter(gripper, hyps);
+  CHECK(rejected == beyond_stroke);
+  for (const auto& h : hyps) {
+    if (h.width_m > gripper.max_stroke) {
+      CHECK(h.rejected_reason.rfind("stroke: width", 0) == 0);
+    } else {
+      CHECK_FALSE(h.rejected());
+    }
+  }
+}
+
+TEST_CASE("sampling is deterministic and indexes hypotheses in order") {
+  const DetectedObject o = object(3, circle(0.1, 0.2, 0.03, 40), 0.04);
+  const auto a = g::sample_parallel_lines(o, {});
+  const auto b = g::sample_parallel_lines(o, {});
+  REQUIRE(a.size() == b.size());
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    CHECK(a[i].index_in_object == static_cast<int>(i));
+    CHECK(a[i].object_id == 3);
+    CHECK(a[i].contacts[0].position == b[i].contacts[0].position);
+    CHECK(a[i].contacts[1].position == b[i].contacts[1].position);
+    CHECK(a[i].yaw_rad == b[i].yaw_rad);
+  }
+  // 18 directions (0..170 deg); a 60 mm disc spans 12 or 13 lines of 5 mm in each.
+  CHECK(a.size() >= 18 * 11);
+  CHECK(a.size() <= 18 * 13);
+}
+
+TEST_CASE("a ring is grasped across its wall, never across the hole") {
+  // Outer radius 50 mm, hole radius 35 mm: a 15 mm wall. The hole is tried clockwise and
+  // counter-clockwise (outward normals must not depend on the ring's orientation).
+  const double r_out = 0.05, r_in = 0.035;
+  for (bool hole_ccw : {false, true}) {
+    INFO("hole counter-clockwise: " << hole_ccw);
+    const DetectedObject ring = object(5, circle(0, 0, r_out, 96), 0.03, {circle(0, 0, r_in, 96, hole_ccw)});
+    const auto hyps = g::sample_parallel_lines(ring, {});
+    REQUIRE(!hyps.empty());
+    // Vertices of a 96-gon lie on its circle; its edges are at least r*cos(pi/96) from the centre.
+    const double inner_min = r_in * std::cos(std::numbers::pi / 96) - kTol;
+    int wall = 0, outer = 0, hole = 0;
+    for (const auto& h : hyps) {
+      const bool on_hole_1 = h.contacts[0].position.head<2>().norm() < r_in + kTol;
+      const bool on_hole_2 = h.contacts[1].position.head<2>().norm() < r_in + kTol;
+      if (on_hole_1 && on_hole_2) ++hole;  // fingers on both hole edges would close on air
+      else if (on_hole_1 || on_hole_2) {
+        ++wall;
+        // Across the wall: every point between the fingers is material.
+        for (int s = 1; s < 20; ++s) {
+          const Eigen::Vector2d p = h.contacts[0].position.head<2>() +
+                                    (s / 20.0) * (h.contacts[1].position - h.contacts[0].position).head<2>();
+          CHECK(p.norm() >= inner_min);
+          CHECK(p.norm() <= r_out + kTol);
+        }
+        // The finger on the hole edge pushes outwards, away from the hole (0 for a line
+        // tangent to the hole at a vertex).
+        const Eigen::Vector2d d = closing(h);
+        const Eigen::Vector2d p_hole = (on_hole_1 ? h.contacts[0] : h.contacts[1]).position.head<2>();
+        CHECK((on_hole_1 ? d : Eigen::Vector2d(-d)).dot(p_hole) > -kTol);
+      } else {
+        ++outer;  // squeezing the whole roll from outside
+      }
+    }
+    CHECK(hole == 0);
+    CHECK(wall > 0);
+    CHECK(outer > 0);
+    // Each line through the hole gives two wall grasps and one outer grasp.
+    CHECK(wall >= 2 * 13 * 18);
+  }
+}
+
+TEST_CASE("two touching boxes interfere both ways; a distant box does not") {
+  Scene scene;
+  scene.objects.push_back(object(1, box(0, 0, 0.04, 0.04), 0.05));
+  scene.objects.push_back(object(2, box(0.04, 0, 0.08, 0.04), 0.05));
+  scene.objects.push_back(object(3, box(0.3, 0.3, 0.34, 0.34), 0.05));
+  CHECK(g::object_distance(scene.objects[0], scene.objects[1]) == Approx(0).margin(kTol));
+  CHECK(g::object_distance(scene.objects[0], scene.objects[2]) == Approx(std::hypot(0.26, 0.26)).margin(kTol));
+  auto hyps = sample_all(scene);
+  const ObjectRanking r = g::rank_by_interference(scene, hyps);
+  REQUIRE(r.interference.size() == 3);
+  CHECK(r.interference[0][1] == 1);
+  CHECK(r.interference[1][0] == 1);
+  CHECK(r.interference[0][2] == 0);
+  CHECK(r.interference[2][0] == 0);
+  for (int i = 0; i < 3; ++i) CHECK(r.interference[i][i] == 1);
+}
+
+TEST_CASE("the interference matrix tests distance against interference_distance and height against the finger bottom") {
+  Scene scene;
+  scene.gripper.interference_distance = 0.015;
+  // Gap of 10 mm (< 15 mm): interferes. Object 3 sits 20 mm away (> 15 mm): does not.
+  scene.objects.push_back(object(1, box(0, 0, 0.04, 0.04), 0.05));
+  scene.objects.push_back(object(2, box(0.05, 0, 0.09, 0.04), 0.05));
+  scene.objects.push_back(object(3, box(-0.06, 0, -0.02, 0.04), 0.05));
+  // A flat object 10 mm from object 1 but only 10 mm high: below object 1's finger bottom
+  // (0.05 - 0.02 = 0.03 m), while object 1 rises above the flat one's (max(0.005, -0.01)).
+  scene.objects.push_back(object(4, box(0, 0.05, 0.04, 0.09), 0.01));
+  auto hyps = sample_all(scene);
+  const ObjectRanking r = g::rank_by_interference(scene, hyps);
+  CHECK(r.interference[0][1] == 1);
+  CHECK(r.interference[0][2] == 0);
+  CHECK(r.interference[0][3] == 0);  // the flat neighbour is below the fingers of object 1
+  CHECK(r.interference[3][0] == 1);  // ...but object 1 is in the way when grasping the flat one
+}
+
+TEST_CASE("a finger that would land on a neighbour is rejected with its reason") {
+  Scene scene;
+  // Pad 2 of a 0-deg grasp on object 1 spans x in [0.045, 0.055]; object 2 starts at 0.047.
+  scene.objects.push_back(object(1, box(0, 0, 0.04, 0.04), 0.05));
+  scene.objects.push_back(object(2, box(0.047, 0, 0.087, 0.04), 0.05));
+  auto hyps = g::sample_parallel_lines(scene.objects[0], {});
+  g::apply_stroke_filter(scene.gripper, hyps);
+  const int rejected = g::apply_finger_collision_filter(scene, hyps);
+  CHECK(rejected > 0);
+  int checked_x = 0, kept_y = 0;
+  for (const auto& h : hyps) {
+    if (near_angle(h.yaw_rad, 0)) {
+      ++checked_x;
+      // Overlap x in [0.047, 0.055]: 8 mm deep.
+      CHECK(h.rejected_reason == "finger_collision: finger 2 overlaps object 2 (penetration 0.0080 m)");
+    }
+    if (near_angle(h.yaw_rad, 90)) {
+      // Pads below y = 0 and above y = 0.04, beside object 2 (y in [0, 0.04]), never on it.
+      CHECK_FALSE(h.rejected());
+      ++kept_y;
+    }
+  }
+  CHECK(checked_x > 0);
+  CHECK(kept_y > 0);
+
+  // The same neighbour lower than the pad bottom (0.03 m) is passed over.
+  scene.objects[1].top_height_m = 0.02;
+  auto low = g::sample_parallel_lines(scene.objects[0], {});
+  CHECK(g::apply_finger_collision_filter(scene, low) == 0);
+}
+
+TEST_CASE("the finger-collision filter leaves earlier rejections alone and can test the object's own material") {
+  // A U shape opening upwards: a 0-deg grasp across one arm puts a pad in the gap, where it is
+  // clear; the full-width grasp across both arms is clear outside. With a 5 mm gap, pads
+  // (5 mm clearance + 10 mm thick) next to the inner edges land on the other arm.
+  const Polygon2d u = {{0, 0}, {0.045, 0}, {0.045, 0.05}, {0.025, 0.05}, {0.025, 0.01},
+                       {0.02, 0.01},  {0.02, 0.05}, {0, 0.05}};
+  Scene scene;
+  scene.objects.push_back(object(1, u, 0.04));
+  auto hyps = g::sample_parallel_lines(scene.objects[0], {});
+  hyps[0].rejected_reason = "earlier";
+  CHECK(g::apply_finger_collision_filter(scene, hyps) == 0);  // no neighbour at all
+  CHECK(hyps[0].rejected_reason == "earlier");
+  const int own = g::apply_finger_collision_filter(scene, hyps, {.include_own_object = true});
+  CHECK(own > 0);
+  bool saw_own = false;
+  for (const auto& h : hyps)
+    if (h.rejected_reason.find("its own object 1") != std::string::npos) saw_own = true;
+  CHECK(saw_own);
+}
+
+TEST_CASE("interference scores are signed pad distances, set before the collision filter") {
+  Scene scene;
+  scene.objects.push_back(object(1, box(0, 0, 0.04, 0.04), 0.05));
+  scene.objects.push_back(object(2, box(0.047, 0, 0.087, 0.04), 0.05));
+  auto hyps = g::sample_parallel_lines(scene.objects[0], {});
+  g::apply_stroke_filter(scene.gripper, hyps);
+  g::apply_finger_collision_filter(scene, hyps);
+  g::rank_by_interference(scene, hyps);
+  bool saw_negative = false;
+  for (const auto& h : hyps) {
+    REQUIRE_FALSE(std::isnan(h.interference_score));
+    if (near_angle(h.yaw_rad, 0)) {
+      CHECK(h.interference_score == Approx(-0.008).margin(kTol));  // pad 2 is 8 mm into object 2
+      saw_negative = true;
+    }
+    if (near_angle(h.yaw_rad, 90)) {
+      // Pads span y in [-0.015, -0.005] and [0.045, 0.055], x within 11 mm of the centre:
+      // 5 mm beside object 2 vertically, and 0.047 - (x + 0.011) away horizontally.
+      const double dx = std::max(0.0, 0.047 - (h.centre.x() + 0.011));
+      CHECK(h.interference_score == Approx(std::hypot(dx, 0.005)).margin(kTol));
+    }
+  }
+  CHECK(saw_negative);
+}
+
+TEST_CASE("one isolated and two touching objects: the isolated one ranks first") {
+  Scene scene;
+  scene.objects.push_back(object(1, box(0, 0, 0.04, 0.04), 0.05));
+  scene.objects.push_back(object(2, box(0.04, 0, 0.08, 0.04), 0.05));
+  scene.objects.push_back(object(3, box(0.25, 0.2, 0.29, 0.24), 0.05));
+  auto hyps = sample_all(scene);
+  g::apply_stroke_filter(scene.gripper, hyps);
+  g::apply_finger_collision_filter(scene, hyps);
+  const ObjectRanking r = g::rank_by_interference(scene, hyps);
+  REQUIRE(r.order.size() == 3);
+  CHECK(r.order[0] == 3);
+  CHECK(r.object_ids == std::vector<int>{1, 2, 3});
+  // Isolated: every pad clearance is capped at 0.1 m and the row sum is 1 (the diagonal).
+  CHECK(r.global_scores[2] == Approx(0.1).margin(kTol));
+  CHECK(r.global_scores[0] < r.global_scores[2]);
+  CHECK(r.global_scores[1] < r.global_scores[2]);
+  // Grasps towards the neighbour penetrate it: the touching pair scores below zero.
+  CHECK(r.global_scores[0] < 0);
+  CHECK(r.global_scores[1] < 0);
+  // Grasps of object 1 towards object 2 collide, and their scores are negative.
+  bool negative_rejected = false;
+  for (const auto& h : hyps)
+    if (h.object_id == 1 && h.rejected_reason.rfind("finger_collision", 0) == 0 && h.interference_score < 0)
+      negative_rejected = true;
+  CHECK(negative_rejected);
+}
+
+TEST_CASE("objects without an in-stroke hypothesis rank last with a NaN global score") {
+  Scene scene;
+  scene.objects.push_back(object(1, box(0, 0, 0.2, 0.2), 0.05));   // too big for the stroke
+  scene.objects.push_back(object(2, box(0.5, 0, 0.54, 0.04), 0.05));
+  // Only 0 and 90 deg: every chord of the big box is 200 mm (other angles cut short corners).
+  g::ParallelLinesOptions square;
+  square.angle_step_deg = 90;
+  auto hyps = sample_all(scene, square);
+  const ObjectRanking r = g::rank_by_interference(scene, hyps);
+  CHECK(std::isnan(r.global_scores[0]));
+  CHECK(r.order == std::vector<int>{2, 1});
+  for (const auto& h : hyps)
+    if (h.object_id == 1 && h.width_m > scene.gripper.max_stroke) CHECK(std::isnan(h.interference_score));
+}
+
+TEST_CASE("a dust pan keeps only handle grasps") {
+  // Fig. 8: a 200 x 200 mm blade (wider than the stroke both ways) with a 140 x 30 mm handle.
+  const Polygon2d pan = {{0, -0.1},      {0.2, -0.1},    {0.2, -0.015}, {0.34, -0.015},
+                         {0.34, 0.015},  {0.2, 0.015},   {0.2, 0.1},    {0, 0.1}};
+  Scene scene;
+  scene.objects.push_back(object(1, pan, 0.03));
+  auto hyps = g::sample_parallel_lines(scene.objects[0], {});
+  g::apply_stroke_filter(scene.gripper, hyps);
+  g::apply_finger_collision_filter(scene, hyps);
+  // In-stroke grasps off the handle exist only as chords across the blade's corners, whose
+  // contact normals are 45 deg or more from the closing direction.
+  int blade_after_stroke = 0;
+  for (const auto& h : hyps)
+    if (!h.rejected() && (h.contacts[0].position.x() < 0.2 - kTol || h.contacts[1].position.x() < 0.2 - kTol))
+      ++blade_after_stroke;
+  CHECK(blade_after_stroke > 0);
+  // Flat pads with mu = 0.6 hold within atan(0.6) = 31 deg of the contact normal.
+  g::apply_friction_cone_filter(scene, hyps);
+  int handle = 0, perpendicular = 0;
+  for (const auto& h : hyps) {
+    if (h.rejected()) continue;
+    ++handle;
+    CHECK(h.contacts[0].position.x() >= 0.2 - kTol);
+    CHECK(h.contacts[1].position.x() >= 0.2 - kTol);
+    CHECK(std::abs(h.yaw_rad - std::numbers::pi / 2) <= std::atan(0.6) + kTol);
+    if (near_angle(h.yaw_rad, 90)) {
+      ++perpendicular;
+      CHECK(h.width_m == Approx(0.03).margin(kTol));
+    }
+  }
+  CHECK(handle > 0);
+  // The handle is 140 mm long: 27 or 28 lines of 5 mm cross it at 90 deg.
+  CHECK(perpendicular >= 27);
+  const auto reason = std::find_if(hyps.begin(), hyps.end(), [](const GraspHypothesis& h) {
+    return h.rejected_reason.rfind("friction_cone: contact", 0) == 0;
+  });
+  CHECK(reason != hyps.end());
+}
+
+TEST_CASE("grasp height never goes below the minimum finger clearance") {
+  g::ParallelLinesOptions opt;
+  opt.grasp_depth = 0.02;
+  opt.min_finger_clearance = 0.008;
+  const auto flat = g::sample_parallel_lines(object(1, box(0, 0, 0.03, 0.03), 0.012), opt);
+  REQUIRE(!flat.empty());
+  for (const auto& h : flat) {
+    CHECK(h.approach_height_m == Approx(0.008).margin(kTol));
+    CHECK(h.contacts[0].position.z() == Approx(0.008).margin(kTol));
+  }
+}
+
+TEST_CASE("the volume falls back to the prism estimate when the segmenter reports none") {
+  DetectedObject o = object(1, box(0, 0, 0.04, 0.05), 0.02);
+  o.volume_m3 = 0;
+  g::ParallelLinesOptions opt;
+  opt.object_density = 1000;
+  const auto h = g::sample_parallel_lines(o, opt);
+  REQUIRE(!h.empty());
+  CHECK(h[0].object_mass_kg == Approx(1000 * 0.04 * 0.05 * 0.02));
+}
+
+TEST_CASE("bad input names the object and the field") {
+  DetectedObject o = object(7, box(0, 0, 0.04, 0.04), 0.05);
+  o.polygon_m.resize(2);
+  CHECK_THROWS_WITH(g::sample_parallel_lines(o, {}), Catch::Contains("object 7.polygon_m"));
+  o = object(7, box(0, 0, 0.04, 0.04), 0.05);
+  o.volume_m3 = kNaN;
+  CHECK_THROWS_WITH(g::sample_parallel_lines(o, {}), Catch::Contains("object 7: volume_m3"));
+  o = object(7, box(0, 0, 0.04, 0.04), 0.05);
+  o.holes_m.push_back({{0.01, 0.01}, {0.02, kNaN}, {0.02, 0.02}});
+  CHECK_THROWS_WITH(g::sample_parallel_lines(o, {}), Catch::Contains("object 7.holes_m[0]: vertex 1 is not finite"));
+  g::ParallelLinesOptions opt;
+  opt.line_spacing = 0;
+  CHECK_THROWS_AS(g::sample_parallel_lines(object(1, box(0, 0, 0.04, 0.04), 0.05), opt), InputError);
+
+  Scene scene;
+  scene.objects.push_back(object(1, box(0, 0, 0.04, 0.04), 0.05));
+  auto hyps = g::sample_parallel_lines(scene.objects[0], {});
+  hyps[0].object_id = 99;
+  CHECK_THROWS_WITH(g::rank_by_interference(scene, hyps), Catch::Contains("object 99"));
+}
+
+TEST_CASE("reachability rejects what the cell's inverse kinematics refuses") {
+  Scene scene;
+  scene.objects.push_back(object(1, box(0, 0, 0.04, 0.04), 0.05));
+  auto hyps = g::sample_parallel_lines(scene.objects[0], {});
+  CHECK(g::apply_reachability_filter(scene, hyps) == 0);  // no IK: everything reachable
+  // A cell that only reaches x < 0.02 (the tool pose sits at the grasp centre).
+  scene.reachable = [](const Pose& p) { return p.position.x() < 0.02; };
+  const int rejected = g::apply_reachability_filter(scene, hyps);
+  CHECK(rejected > 0);
+  for (const auto& h : hyps) {
+    if (h.centre.x() < 0.02 - kTol) CHECK_FALSE(h.rejected());
+    if (h.centre.x() > 0.02 + kTol) CHECK(h.rejected_reason.rfind("reachability: no inverse-kinematics", 0) == 0);
+  }
+}
+
+TEST_CASE("finger pads sit outside their contacts along the closing direction") {
+  GraspHypothesis h;
+  h.yaw_rad = 0;
+  h.contacts[0].position = {0, 0, 0.03};
+  h.contacts[1].position = {0.04, 0, 0.03};
+  h.approach_height_m = 0.03;
+  GripperDescription gripper;
+  gripper.approach_clearance = 0.005;
+  gripper.finger_thickness = 0.01;
+  gripper.finger_width = 0.022;
+  const g::FingerPads pads = g::finger_pads(h, gripper);
+  double xmin = 1, xmax = -1, ymax = -1;
+  for (const auto& p : pads.footprints[0]) { xmin = std::min(xmin, p.x()); xmax = std::max(xmax, p.x()); ymax = std::max(ymax, p.y()); }
+  CHECK(xmin == Approx(-0.015).margin(kTol));
+  CHECK(xmax == Approx(-0.005).margin(kTol));
+  CHECK(ymax == Approx(0.011).margin(kTol));
+  xmin = 1; xmax = -1;
+  for (const auto& p : pads.footprints[1]) { xmin = std::min(xmin, p.x()); xmax = std::max(xmax, p.x()); }
+  CHECK(xmin == Approx(0.045).margin(kTol));
+  CHECK(xmax == Approx(0.055).margin(kTol));
+  CHECK(pads.bottom_z == 0.03);
+}
