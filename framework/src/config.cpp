@@ -20,6 +20,7 @@ namespace {
 struct SectionSpec {
   ParamSchema schema;
   std::map<std::string, PluginKind> plugin_maps;
+  std::vector<std::string> override_maps;
 };
 
 std::map<std::string, SectionSpec>& sections_registry() {
@@ -479,6 +480,10 @@ void register_config_section(const std::string& name, ParamSchema schema) {
 void register_plugin_map_section(const std::string& section, const std::string& key, PluginKind kind) {
   sections_registry()[section].plugin_maps[key] = kind;
 }
+void register_override_map_section(const std::string& section, const std::string& key) {
+  auto& v = sections_registry()[section].override_maps;
+  if (std::find(v.begin(), v.end(), key) == v.end()) v.push_back(key);
+}
 
 GripperDescription load_gripper_description(const std::string& path) { return load_gripper_file(path, ""); }
 
@@ -618,9 +623,29 @@ AppConfig load_config(const std::string& path, const std::vector<std::string>& s
       std::vector<std::string> names;
       for (const auto& s : spec.schema) names.push_back(s.name);
       for (const auto& [k, kind] : spec.plugin_maps) names.push_back(k);
+      for (const auto& k : spec.override_maps) names.push_back(k);
       for (auto e = value.begin(); e != value.end(); ++e) {
         const std::string sub_key = e->first.Scalar();
         const std::string sub = join(key, sub_key);
+        if (std::find(spec.override_maps.begin(), spec.override_maps.end(), sub_key) != spec.override_maps.end()) {
+          if (!e->second.IsMap()) doc.fail(e->second, sub, sub + ": expected a map of name -> list of KEY.PATH=VALUE overrides, got " + node_kind(e->second));
+          auto& out = cfg.override_maps[sub];
+          for (auto v = e->second.begin(); v != e->second.end(); ++v) {
+            const std::string vname = v->first.Scalar();
+            std::vector<std::string> overrides;
+            if (!v->second.IsNull()) {
+              if (!v->second.IsSequence()) doc.fail(v->second, join(sub, vname), sub + "." + vname + ": expected a list of KEY.PATH=VALUE strings, got " + node_kind(v->second));
+              for (std::size_t i = 0; i < v->second.size(); ++i) {
+                const YAML::Node item = v->second[i];
+                if (!item.IsScalar() || item.Scalar().find('=') == std::string::npos)
+                  doc.fail(item, join(sub, vname), sub + "." + vname + ": expected KEY.PATH=VALUE, got " + node_kind(item));
+                overrides.push_back(item.Scalar());
+              }
+            }
+            out.emplace_back(vname, std::move(overrides));
+          }
+          continue;
+        }
         auto pm = spec.plugin_maps.find(sub_key);
         if (pm != spec.plugin_maps.end()) {
           if (!e->second.IsMap()) doc.fail(e->second, sub, sub + ": expected a map of name -> {plugin, params}, got " + node_kind(e->second));

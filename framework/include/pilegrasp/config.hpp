@@ -49,12 +49,16 @@ struct AppConfig {
   std::map<std::string, std::map<std::string, PluginSelection>> plugin_maps;
   /// Simple typed sections registered with register_config_section (e.g. "bench").
   std::map<std::string, Parameters> sections;
+  /// Named lists of --set overrides, e.g. "bench.variants": [(name, ["a.b=1", ...])], in file order.
+  std::map<std::string, std::vector<std::pair<std::string, std::vector<std::string>>>> override_maps;
 };
 
 /// A later issue's section with plain typed keys, e.g. register_config_section("bench", schema).
 /// Sections with plugin maps use register_plugin_map_section("quality", "indices", kind).
 void register_config_section(const std::string& name, ParamSchema schema);
 void register_plugin_map_section(const std::string& section, const std::string& key, PluginKind kind);
+/// A key holding a map of name -> list of "KEY.PATH=VALUE" overrides (e.g. bench variants).
+void register_override_map_section(const std::string& section, const std::string& key);
 
 struct ConfigOverride {
   std::string argument;  ///< "a.b.c=VALUE" as given
