@@ -2,6 +2,8 @@
 // filters and the interference ranking. Objects are built directly as DetectedObject values.
 #include <catch2/catch.hpp>
 #include <pilegrasp/grasping/grasping.hpp>
+#include <pilegrasp/config.hpp>
+#include <pilegrasp/loader.hpp>
 #include <pilegrasp/status.hpp>
 
 #include <algorithm>
@@ -440,4 +442,54 @@ TEST_CASE("finger pads sit outside their contacts along the closing direction") 
   CHECK(xmin == Approx(0.045).margin(kTol));
   CHECK(xmax == Approx(0.055).margin(kTol));
   CHECK(pads.bottom_z == 0.03);
+}
+
+TEST_CASE("the shipped gripper descriptions load and drive the stroke filter") {
+  const std::string dir = std::string(PILEGRASP_SOURCE_DIR) + "/configs/grippers/";
+  const GripperDescription robotiq = load_gripper_description(dir + "robotiq_2f85.yaml");
+  const GripperDescription franka = load_gripper_description(dir + "franka_hand.yaml");
+  CHECK(robotiq.name == "robotiq_2f85");
+  CHECK(robotiq.max_stroke == 0.085);
+  CHECK(robotiq.interference_distance == Approx(robotiq.finger_thickness + robotiq.approach_clearance));
+  CHECK(franka.name == "franka_hand");
+  CHECK(franka.max_stroke == 0.080);
+  // An 82 mm chord fits the 2F-85 but not the Franka Hand.
+  std::vector<GraspHypothesis> hyps(1);
+  hyps[0].width_m = 0.082;
+  CHECK(g::apply_stroke_filter(robotiq, hyps) == 0);
+  CHECK(g::apply_stroke_filter(franka, hyps) == 1);
+  CHECK(hyps[0].rejected_reason == "stroke: width 0.0820 m exceeds max_stroke 0.0800 m");
+}
+
+TEST_CASE("the plugin library exports every step and runs them through the interfaces") {
+  PluginRegistry registry({PILEGRASP_PLUGIN_BUILD_DIR});
+  registry.scan();
+  auto make = [&](PluginKind kind, const std::string& name) {
+    return Parameters::defaults(registry.find(kind, name).entry.schema);
+  };
+  PluginContext ctx;
+  auto sampler = registry.create<GraspSampler>("parallel_lines", make(PluginKind::GraspSampler, "parallel_lines"), ctx);
+  auto stroke = registry.create<GraspFilter>("stroke", make(PluginKind::GraspFilter, "stroke"), ctx);
+  auto collision = registry.create<GraspFilter>("finger_collision", make(PluginKind::GraspFilter, "finger_collision"), ctx);
+  auto reach = registry.create<GraspFilter>("reachability", make(PluginKind::GraspFilter, "reachability"), ctx);
+  auto cone = registry.create<GraspFilter>("friction_cone", make(PluginKind::GraspFilter, "friction_cone"), ctx);
+  auto ranker = registry.create<ObjectRanker>("interference", make(PluginKind::ObjectRanker, "interference"), ctx);
+
+  Scene scene;
+  scene.objects.push_back(object(1, box(0, 0, 0.04, 0.04), 0.05));
+  scene.objects.push_back(object(2, box(0.047, 0, 0.087, 0.04), 0.05));
+  scene.objects.push_back(object(3, box(0.3, 0.3, 0.33, 0.33), 0.05));
+  std::vector<GraspHypothesis> hyps;
+  for (const auto& o : scene.objects) {
+    auto h = sampler->sample(scene, o);
+    hyps.insert(hyps.end(), h.begin(), h.end());
+  }
+  // The plugin gives what the library gives.
+  CHECK(hyps.size() == sample_all(scene).size());
+  for (auto* f : {stroke.get(), collision.get(), reach.get(), cone.get()}) f->apply(scene, hyps);
+  const ObjectRanking r = ranker->rank(scene, hyps);
+  CHECK(r.order.front() == 3);
+  CHECK(std::any_of(hyps.begin(), hyps.end(), [](const GraspHypothesis& h) {
+    return h.rejected_reason.rfind("finger_collision:", 0) == 0;
+  }));
 }
