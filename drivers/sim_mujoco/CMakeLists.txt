@@ -1,0 +1,31 @@
+# Simulated work cell on MuJoCo 2.2.2 (Debian libmujoco-dev, headless, no OpenGL).
+find_package(mujoco QUIET CONFIG)
+if(TARGET mujoco::mujoco)
+  set(_pilegrasp_mujoco mujoco::mujoco)
+else()
+  find_path(MUJOCO_INCLUDE_DIR mujoco/mujoco.h REQUIRED)
+  find_library(MUJOCO_LIBRARY mujoco REQUIRED)
+  add_library(pilegrasp_mujoco_imported INTERFACE)
+  target_include_directories(pilegrasp_mujoco_imported INTERFACE ${MUJOCO_INCLUDE_DIR})
+  target_link_libraries(pilegrasp_mujoco_imported INTERFACE ${MUJOCO_LIBRARY})
+  set(_pilegrasp_mujoco pilegrasp_mujoco_imported)
+endif()
+find_package(Threads REQUIRED)
+
+pilegrasp_add_algorithm_library(pilegrasp_sim
+  SOURCES src/ur5_kinematics.cpp src/objects.cpp src/mesh_io.cpp src/world_builder.cpp
+          src/sim_cell.cpp src/renderer.cpp src/kinect_noise.cpp src/fakenect.cpp src/sim_devices.cpp
+  PRIVATE_LIBS ${_pilegrasp_mujoco} Threads::Threads
+  INCLUDE ${CMAKE_CURRENT_SOURCE_DIR}/include)
+
+pilegrasp_add_plugin(pilegrasp_sim_plugins SOURCES plugin/shim.cpp LIBS pilegrasp_sim)
+
+if(PILEGRASP_BUILD_BENCHMARKS)
+  find_package(benchmark QUIET)
+  if(benchmark_FOUND)
+    add_executable(bench_sim bench/bench_sim.cpp)
+    target_link_libraries(bench_sim PRIVATE pilegrasp_sim benchmark::benchmark)
+    pilegrasp_target_defaults(bench_sim)
+    set_target_properties(bench_sim PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+  endif()
+endif()

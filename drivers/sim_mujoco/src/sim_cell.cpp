@@ -1,0 +1,566 @@
+#include <pilegrasp/sim/sim_cell.hpp>
+
+#include "world.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <numeric>
+#include <random>
+#include <sstream>
+#include <thread>
+
+namespace pilegrasp::sim {
+namespace {
+
+using Vec3 = Eigen::Vector3d;
+constexpr double kPi = 3.141592653589793;
+constexpr double kPadKp = 3000.0;  // N/m; with 0.04 kg pads, omega*dt = 0.55 at dt 2 ms: stable
+constexpr double kPadKd = 20.0;    // N s/m (joint damping adds 50)
+
+Eigen::Quaterniond quat_of(const Pose& p) { return Eigen::Quaterniond(p.isometry().linear()).normalized(); }
+
+Pose top_down(const Vec3& position, double yaw) {
+  const Eigen::Matrix3d r = Eigen::AngleAxisd(yaw, Vec3::UnitZ()).toRotationMatrix() *
+                            Eigen::AngleAxisd(kPi, Vec3::UnitX()).toRotationMatrix();
+  Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
+  t.linear() = r;
+  t.translation() = position;
+  return Pose::from_isometry(t);
+}
+
+/// Distance travelled at time t along a trapezoidal profile of length L.
+struct Trapezoid {
+  double length, v, a, t_acc, t_total;
+  Trapezoid(double L, double vmax, double amax) : length(L), v(std::min(vmax, std::sqrt(std::max(L, 0.0) * amax))), a(amax) {
+    t_acc = v > 0 ? v / a : 0.0;
+    const double d_acc = 0.5 * a * t_acc * t_acc;
+    t_total = v > 0 ? 2 * t_acc + (L - 2 * d_acc) / v : 0.0;
+  }
+  [[nodiscard]] double at(double t) const {
+    if (t <= 0) return 0;
+    if (t >= t_total) return length;
+    if (t < t_acc) return 0.5 * a * t * t;
+    const double d_acc = 0.5 * a * t_acc * t_acc;
+    if (t < t_total - t_acc) return d_acc + v * (t - t_acc);
+    const double r = t_total - t;
+    return length - 0.5 * a * r * r;
+  }
+};
+
+}  // namespace
+
+SimCell::SimCell() = default;
+SimCell::~SimCell() = default;
+
+ParamSchema SimCell::schema() {
+  const CellSettings d;
+  return {
+      ParamBuilder("objects").word(d.objects).doc("paper11 | random:N | meshes:DIR (OBJ/STL, YCB or URDF folder) | DIR"),
+      ParamBuilder("fixed_seed").integer(d.fixed_seed).range(-1, 9.0e15).doc("-1: each reset uses its seed; >= 0: always this pile"),
+      ParamBuilder("shape_seed").integer(d.shape_seed).range(-1, 9.0e15).doc("-1: random:N shapes / mesh choice follow the pile seed; >= 0: fixed"),
+      ParamBuilder("max_mesh_objects").integer(d.max_mesh_objects).range(1, 60).doc("objects drawn from a mesh folder"),
+      ParamBuilder("mesh_density").number(d.mesh_density).range(10, 20000).unit("kg/m^3").doc("for meshes without a mass"),
+      ParamBuilder("mesh_friction").number(d.mesh_friction).range(0.05, 2).unit("1").doc("sliding friction of mesh objects"),
+      ParamBuilder("mesh_scale").number(d.mesh_scale).range(1e-4, 100).unit("1").doc("scale applied to mesh files"),
+      ParamBuilder("timestep").number(d.timestep).range(0.0005, 0.004).unit("s").doc("physics step"),
+      ParamBuilder("workspace_size").number(d.workspace_size).range(0.1, 1.5).unit("m").doc("square workspace side, centred on the table origin"),
+      ParamBuilder("table_colour").numbers({d.table_colour.x(), d.table_colour.y(), d.table_colour.z()}, 3).range(0, 1).doc("RGB in [0,1]; chosen apart from object colours"),
+      ParamBuilder("base_position").numbers({d.base_in_table.x(), d.base_in_table.y(), d.base_in_table.z()}, 3).unit("m").doc("UR5 base origin in the table frame"),
+      ParamBuilder("base_yaw").number(d.base_yaw).range(-kPi, kPi).unit("rad").doc("UR5 base x axis direction in the table frame"),
+      ParamBuilder("bin_centre").numbers({d.bin_centre.x(), d.bin_centre.y()}, 2).unit("m").doc("bin centre on the table (outside the workspace)"),
+      ParamBuilder("bin_size").number(d.bin_size).range(0.08, 0.6).unit("m").doc("bin inner side"),
+      ParamBuilder("bin_wall_height").number(d.bin_wall_height).range(0.02, 0.3).unit("m").doc("bin wall height"),
+      ParamBuilder("drop_box_size").number(d.drop_box_size).range(0.1, 0.5).unit("m").doc("inner side of the box the pile is dropped from"),
+      ParamBuilder("drop_box_jitter").number(d.drop_box_jitter).range(0, 0.2).unit("m").doc("random offset of the drop box"),
+      ParamBuilder("wall_release_time").number(d.wall_release_time).range(0.05, 5).unit("s").doc("when the drop box walls vanish"),
+      ParamBuilder("settle_time").number(d.settle_time).range(0.1, 20).unit("s").doc("maximum settling time after the release"),
+      ParamBuilder("tool_length").number(d.tool_length).range(0, 0.5).unit("m").doc("UR5 flange to TCP"),
+      ParamBuilder("tcp_above_tips").number(d.tcp_above_tips).range(0, 0.1).unit("m").doc("TCP height above the pad tips (tool z points down)"),
+      ParamBuilder("min_tip_clearance").number(d.min_tip_clearance).range(-0.01, 0.05).unit("m").doc("moves are raised so the pad tips stay this far above the table"),
+      ParamBuilder("lift_threshold").number(d.lift_threshold).range(0.005, 0.5).unit("m").doc("rise that counts an object as lifted"),
+      ParamBuilder("grasp_noslip_iterations").integer(d.grasp_noslip_iterations).range(0, 50).doc("noslip iterations while the gripper is closed"),
+      ParamBuilder("protective_stop_force").number(d.protective_stop_force).range(0, 1e4).unit("N").doc("contact force along the approach that stops the arm; 0 = off"),
+      ParamBuilder("max_tool_speed").number(d.max_tool_speed).range(0.01, 3).unit("m/s").doc("tool speed cap"),
+      ParamBuilder("max_tool_acceleration").number(d.max_tool_acceleration).range(0.05, 20).unit("m/s^2").doc("tool acceleration cap"),
+      ParamBuilder("real_time_factor").number(d.real_time_factor).range(0, 10).unit("1").doc("0 = as fast as possible, 1 = wall-clock pace"),
+  };
+}
+
+void SimCell::do_configure(const Parameters& p) {
+  CellSettings s;
+  s.objects = p.get_string("objects");
+  s.fixed_seed = p.get_int("fixed_seed");
+  s.shape_seed = p.get_int("shape_seed");
+  s.max_mesh_objects = static_cast<int>(p.get_int("max_mesh_objects"));
+  s.mesh_density = p.get_double("mesh_density");
+  s.mesh_friction = p.get_double("mesh_friction");
+  s.mesh_scale = p.get_double("mesh_scale");
+  s.timestep = p.get_double("timestep");
+  s.workspace_size = p.get_double("workspace_size");
+  const auto& tc = p.get_doubles("table_colour");
+  s.table_colour = Vec3(tc[0], tc[1], tc[2]);
+  const auto& bp = p.get_doubles("base_position");
+  s.base_in_table = Vec3(bp[0], bp[1], bp[2]);
+  s.base_yaw = p.get_double("base_yaw");
+  const auto& bc = p.get_doubles("bin_centre");
+  s.bin_centre = Eigen::Vector2d(bc[0], bc[1]);
+  s.bin_size = p.get_double("bin_size");
+  s.bin_wall_height = p.get_double("bin_wall_height");
+  s.drop_box_size = p.get_double("drop_box_size");
+  s.drop_box_jitter = p.get_double("drop_box_jitter");
+  s.wall_release_time = p.get_double("wall_release_time");
+  s.settle_time = p.get_double("settle_time");
+  s.tool_length = p.get_double("tool_length");
+  s.tcp_above_tips = p.get_double("tcp_above_tips");
+  s.min_tip_clearance = p.get_double("min_tip_clearance");
+  s.lift_threshold = p.get_double("lift_threshold");
+  s.grasp_noslip_iterations = static_cast<int>(p.get_int("grasp_noslip_iterations"));
+  s.protective_stop_force = p.get_double("protective_stop_force");
+  s.max_tool_speed = p.get_double("max_tool_speed");
+  s.max_tool_acceleration = p.get_double("max_tool_acceleration");
+  s.real_time_factor = p.get_double("real_time_factor");
+  const double half = s.workspace_size / 2;
+  if (std::abs(s.bin_centre.x()) < half + s.bin_size / 2 && std::abs(s.bin_centre.y()) < half + s.bin_size / 2)
+    throw ConfigError("", "sim_mujoco: bin_centre puts the bin inside the workspace");
+  settings_ = s;
+  if (context().gripper) gripper_ = *context().gripper;
+  // Validate the object spec now (a bad word is a configuration error, not a runtime one).
+  try {
+    (void)objects_from_spec(s.objects, 0, s.max_mesh_objects, s.mesh_density, s.mesh_friction, s.mesh_scale);
+  } catch (const InputError& e) {
+    throw ConfigError("", e.what());
+  }
+  build_pile(s.fixed_seed >= 0 ? static_cast<std::uint64_t>(s.fixed_seed) : context().seed);
+}
+
+Status SimCell::do_reset(std::uint64_t seed) {
+  try {
+    build_pile(settings_.fixed_seed >= 0 ? static_cast<std::uint64_t>(settings_.fixed_seed) : seed);
+  } catch (const std::exception& e) {
+    return Status::error(ErrorCode::Internal, std::string("sim_mujoco reset: ") + e.what());
+  }
+  return Status::success();
+}
+
+void SimCell::set_gripper_description(const GripperDescription& g) {
+  const bool same = g.max_stroke == gripper_.max_stroke && g.min_stroke == gripper_.min_stroke &&
+                    g.finger_width == gripper_.finger_width && g.finger_thickness == gripper_.finger_thickness &&
+                    g.finger_depth == gripper_.finger_depth && g.friction_coefficient == gripper_.friction_coefficient &&
+                    g.moment_friction_coefficient == gripper_.moment_friction_coefficient &&
+                    g.max_grip_force == gripper_.max_grip_force;
+  gripper_ = g;
+  if (same || !world_) return;
+  if (!scene_.empty()) {
+    load_scene(scene_, 0.3);
+  } else if (pile_seed_) {
+    build_pile(*pile_seed_);
+  }
+}
+
+void SimCell::build_pile(std::uint64_t seed) {
+  const CellSettings& s = settings_;
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  std::normal_distribution<double> gauss(0.0, 1.0);
+  const std::uint64_t shape_seed = s.shape_seed >= 0 ? static_cast<std::uint64_t>(s.shape_seed) : seed;
+  std::vector<ObjectSpec> objects =
+      objects_from_spec(s.objects, shape_seed, s.max_mesh_objects, s.mesh_density, s.mesh_friction, s.mesh_scale);
+  // §5.1: objects placed at random in a small box, dropped onto the table, the box removed.
+  std::vector<std::size_t> order(objects.size());
+  std::iota(order.begin(), order.end(), 0);
+  std::shuffle(order.begin(), order.end(), rng);
+  const Eigen::Vector2d centre((2 * unit(rng) - 1) * s.drop_box_jitter, (2 * unit(rng) - 1) * s.drop_box_jitter);
+  struct Sphere {
+    Vec3 c;
+    double r;
+  };
+  std::vector<Sphere> placed;
+  std::vector<Pose> poses(objects.size());
+  double top = 0;
+  for (std::size_t i : order) {
+    const double r = bounding_radius(objects[i]);
+    const double free = std::max(0.0, s.drop_box_size / 2 - r - 0.002);
+    double z = r + 0.005;
+    Vec3 c;
+    for (int attempt = 0;; ++attempt) {
+      c = Vec3(centre.x() + (2 * unit(rng) - 1) * free, centre.y() + (2 * unit(rng) - 1) * free, z);
+      bool clear = true;
+      for (const auto& sp : placed) clear = clear && (sp.c - c).norm() > sp.r + r + 0.003;
+      if (clear) break;
+      if (attempt % 20 == 19) z += 0.01;  // this layer is full: go up
+    }
+    placed.push_back({c, r});
+    top = std::max(top, c.z() + r);
+    Eigen::Quaterniond q(gauss(rng), gauss(rng), gauss(rng), gauss(rng));
+    q.normalize();
+    Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
+    t.linear() = q.toRotationMatrix();
+    t.translation() = c;
+    poses[i] = Pose::from_isometry(t);
+  }
+  scene_.clear();
+  rebuild(objects, poses, true, centre, top + 0.02);
+  pile_seed_ = seed;
+  SimWorld& w = *world_;
+  step(s.wall_release_time);
+  for (int g : w.drop_wall_geoms) w.m->geom_contype[g] = w.m->geom_conaffinity[g] = 0;
+  settle(s.settle_time, 0.3);
+}
+
+void SimCell::load_scene(const std::vector<ObjectPlacement>& placements, double settle_s) {
+  std::vector<ObjectSpec> objects;
+  std::vector<Pose> poses;
+  for (const auto& p : placements) {
+    objects.push_back(p.object);
+    poses.push_back(p.pose_in_table);
+  }
+  rebuild(objects, poses, false, Eigen::Vector2d::Zero(), 0.0);
+  scene_ = placements;
+  pile_seed_.reset();
+  step(settle_s);
+}
+
+void SimCell::rebuild(const std::vector<ObjectSpec>& objects, const std::vector<Pose>& poses, bool with_drop_box,
+                      const Eigen::Vector2d& drop_centre, double drop_wall_height) {
+  WorldLayout layout;
+  layout.objects = objects;
+  layout.poses = poses;
+  layout.hand_pose = top_down(*bin_position(), 0.0);
+  layout.drop_box = with_drop_box;
+  layout.drop_centre = drop_centre;
+  layout.drop_wall_height = drop_wall_height;
+  const std::string xml = build_world_xml(settings_, gripper_, layout);
+  world_ = compile_world(xml, settings_, gripper_, layout);
+  const JointVector nominal{0.0, -kPi / 2, kPi / 2, -kPi / 2, -kPi / 2, 0.0};
+  world_->joints = ur5_nearest_solution(flange_in_base(layout.hand_pose), nominal, settings_.ur5_limits).value_or(nominal);
+}
+
+void SimCell::physics_step() {
+  SimWorld& w = *world_;
+  mjModel* m = w.m;
+  mjData* d = w.d;
+  const double dt = m->opt.timestep;
+  for (int k = 0; k < 2; ++k) {
+    const double q = d->qpos[w.pad_qpos[k]], qd = d->qvel[w.pad_dof[k]];
+    const double stepsize = w.pad_speed * dt;
+    w.pad_ref[k] += std::clamp(w.pad_target[k] - w.pad_ref[k], -stepsize, stepsize);
+    double f = kPadKp * (w.pad_ref[k] - q) - kPadKd * qd;
+    // Robotiq-like force regulation: once the fingers stall on an object short of their target,
+    // they squeeze with exactly the set force (the notes' measured Fn = forcerange).
+    const bool blocked = w.pad_ref[k] == w.pad_target[k] && w.pad_target[k] - q > 0.0015 && std::abs(qd) < 0.05;
+    if (blocked) f = w.grip_force;
+    d->ctrl[w.pad_act[k]] = std::clamp(f, -std::max(w.grip_force, 10.0), w.grip_force);
+  }
+  mj_step(m, d);
+  ++w.steps;
+  if (w.steps % 10 != 0) return;
+  // Objects that fall into the bin leave the scene: parked far away, without contacts.
+  const double half = settings_.bin_size / 2;
+  const bool open = w.pad_target[0] == 0.0;
+  for (std::size_t i = 0; i < w.objects.size(); ++i) {
+    if (w.in_bin[i] || !open) continue;
+    const mjtNum* p = d->xpos + 3 * w.object_body[i];
+    if (std::abs(p[0] - settings_.bin_centre.x()) < half && std::abs(p[1] - settings_.bin_centre.y()) < half &&
+        p[2] < settings_.bin_wall_height + 0.03) {
+      w.in_bin[i] = 1;
+      const int b = w.object_body[i];
+      for (int g = 0; g < m->ngeom; ++g)
+        if (m->geom_bodyid[g] == b) m->geom_contype[g] = m->geom_conaffinity[g] = 0;
+      mjtNum* qpos = d->qpos + w.object_qpos[i];
+      qpos[0] = 20.0 + 0.5 * static_cast<double>(i);
+      qpos[1] = 0;
+      qpos[2] = 1.0;
+      for (int k = 0; k < 6; ++k) d->qvel[w.object_dof[i] + k] = 0;
+      d->xfrc_applied[6 * b + 2] = m->body_mass[b] * -m->opt.gravity[2];  // float there
+    }
+  }
+}
+
+void SimCell::step(double seconds) {
+  const int n = static_cast<int>(std::lround(seconds / world_->m->opt.timestep));
+  const auto start = std::chrono::steady_clock::now();
+  for (int i = 0; i < n; ++i) {
+    physics_step();
+    if (settings_.real_time_factor > 0 && i % 25 == 24) {
+      const auto due = start + std::chrono::duration<double>((i + 1) * world_->m->opt.timestep / settings_.real_time_factor);
+      std::this_thread::sleep_until(std::chrono::time_point_cast<std::chrono::steady_clock::duration>(due));
+    }
+  }
+}
+
+void SimCell::settle(double max_seconds, double min_seconds) {
+  // Settled: over a 0.25 s window every object moved < 1 mm and < 1 deg (an instantaneous
+  // velocity threshold never fires: round objects jitter, notes §2).
+  SimWorld& w = *world_;
+  const double window = 0.25, check = 0.05;
+  std::vector<std::vector<Pose>> history;
+  double t = 0;
+  auto snapshot = [&] {
+    std::vector<Pose> poses;
+    for (std::size_t i = 0; i < w.objects.size(); ++i) poses.push_back(object_pose(static_cast<int>(i)));
+    return poses;
+  };
+  history.push_back(snapshot());
+  const std::size_t lag = static_cast<std::size_t>(std::lround(window / check));
+  while (t < max_seconds) {
+    step(check);
+    t += check;
+    history.push_back(snapshot());
+    if (t < min_seconds || history.size() <= lag) continue;
+    const auto& now = history.back();
+    const auto& before = history[history.size() - 1 - lag];
+    bool still = true;
+    for (std::size_t i = 0; i < now.size() && still; ++i) {
+      if (w.in_bin[i]) continue;
+      const double moved = (now[i].position - before[i].position).norm();
+      const double turned = quat_of(now[i]).angularDistance(quat_of(before[i]));
+      still = moved < 1e-3 && turned < kPi / 180;
+    }
+    if (still) break;
+  }
+  last_settle_time_ = t;
+}
+
+int SimCell::object_count() const { return world_ ? static_cast<int>(world_->objects.size()) : 0; }
+
+const std::string& SimCell::object_name(int id) const {
+  if (id < 0 || id >= object_count()) throw InputError("sim_mujoco: object id " + std::to_string(id) + " out of range");
+  return world_->objects[static_cast<std::size_t>(id)].name;
+}
+
+Pose SimCell::object_pose(int id) const {
+  if (id < 0 || id >= object_count()) throw InputError("sim_mujoco: object id " + std::to_string(id) + " out of range");
+  const mjtNum* q = world_->d->qpos + world_->object_qpos[static_cast<std::size_t>(id)];
+  Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
+  t.linear() = Eigen::Quaterniond(q[3], q[4], q[5], q[6]).normalized().toRotationMatrix();
+  t.translation() = Vec3(q[0], q[1], q[2]);
+  return Pose::from_isometry(t);
+}
+
+bool SimCell::object_in_bin(int id) const { return world_->in_bin.at(static_cast<std::size_t>(id)) != 0; }
+double SimCell::sim_time() const { return world_->d->time; }
+std::uint64_t SimCell::step_count() const { return world_->steps; }
+
+Eigen::Isometry3d SimCell::table_to_base() const {
+  Eigen::Isometry3d base_in_table = Eigen::Isometry3d::Identity();
+  base_in_table.linear() = Eigen::AngleAxisd(settings_.base_yaw, Vec3::UnitZ()).toRotationMatrix();
+  base_in_table.translation() = settings_.base_in_table;
+  return base_in_table.inverse();
+}
+
+std::optional<Eigen::Vector3d> SimCell::bin_position() const {
+  return Vec3(settings_.bin_centre.x(), settings_.bin_centre.y(), settings_.bin_wall_height + 0.15);
+}
+
+Eigen::Isometry3d SimCell::flange_in_base(const Pose& tool_in_table) const {
+  Eigen::Isometry3d tcp_to_flange = Eigen::Isometry3d::Identity();
+  tcp_to_flange.translation() = Vec3(0, 0, -settings_.tool_length);
+  return table_to_base() * tool_in_table.isometry() * tcp_to_flange;
+}
+
+std::string SimCell::reach_problem(const Pose& tool_in_table) const {
+  if (!tool_in_table.position.allFinite() || !tool_in_table.rotation.allFinite()) return "target is not finite";
+  if (ur5_inverse(flange_in_base(tool_in_table), settings_.ur5_limits).empty()) {
+    std::ostringstream s;
+    const Vec3 p = tool_in_table.position;
+    s << "no UR5 inverse-kinematics solution within the joint limits for the tool at (" << p.x() << ", " << p.y() << ", "
+      << p.z() << ") m in the table frame (" << (flange_in_base(tool_in_table).translation().head<2>().norm())
+      << " m from the base axis)";
+    return s.str();
+  }
+  return "";
+}
+
+bool SimCell::reachable(const Pose& tool_in_table) const { return reach_problem(tool_in_table).empty(); }
+
+Status SimCell::move_tool(const Pose& requested, double speed, double acceleration) {
+  SimWorld& w = *world_;
+  mjData* d = w.d;
+  w.arm_mode = "running";
+  w.arm_fault = false;
+  // Raise the target when it would drive the pad tips into the table.
+  Pose target = requested;
+  {
+    const Eigen::Isometry3d t = requested.isometry();
+    const double tips_z = (t * Vec3(0, 0, settings_.tcp_above_tips)).z();
+    if (tips_z < settings_.min_tip_clearance) target.position.z() += settings_.min_tip_clearance - tips_z;
+  }
+  const Vec3 p0(d->mocap_pos[3 * w.mocap_id], d->mocap_pos[3 * w.mocap_id + 1], d->mocap_pos[3 * w.mocap_id + 2]);
+  const mjtNum* mq = d->mocap_quat + 4 * w.mocap_id;
+  const Eigen::Quaterniond q0(mq[0], mq[1], mq[2], mq[3]);
+  Eigen::Quaterniond q1 = quat_of(target);
+  if (q0.dot(q1) < 0) q1.coeffs() *= -1;
+  const Vec3 delta = target.position - p0;
+  const double angle = q0.angularDistance(q1);
+  const double length = std::max(delta.norm(), angle * 0.1);  // 0.1 m lever for pure rotations
+  // Every point of the straight line must be reachable (the real driver's moveL would fail).
+  const int checks = std::max(1, static_cast<int>(std::ceil(length / 0.02)));
+  for (int i = 1; i <= checks; ++i) {
+    const double s = static_cast<double>(i) / checks;
+    Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
+    t.linear() = q0.slerp(s, q1).toRotationMatrix();
+    t.translation() = p0 + s * delta;
+    const std::string problem = reach_problem(Pose::from_isometry(t));
+    if (!problem.empty())
+      return Status::error(ErrorCode::InvalidInput, "sim_ur5: refused move" + std::string(i == checks ? "" : " (path)") + ": " + problem);
+  }
+  const double v = std::clamp(speed, 1e-3, settings_.max_tool_speed);
+  const double a = std::clamp(acceleration, 1e-2, settings_.max_tool_acceleration);
+  const Trapezoid profile(length, v, a);
+  const double dt = w.m->opt.timestep;
+  const int n = std::max(1, static_cast<int>(std::ceil(profile.t_total / dt)));
+  const auto start = std::chrono::steady_clock::now();
+  for (int i = 1; i <= n + static_cast<int>(0.08 / dt); ++i) {
+    const double s = length > 0 ? std::min(1.0, profile.at(i * dt) / length) : 1.0;
+    const Eigen::Quaterniond q = q0.slerp(s, q1);
+    const Vec3 p = p0 + s * delta;
+    for (int k = 0; k < 3; ++k) d->mocap_pos[3 * w.mocap_id + k] = p[k];
+    d->mocap_quat[4 * w.mocap_id] = q.w();
+    d->mocap_quat[4 * w.mocap_id + 1] = q.x();
+    d->mocap_quat[4 * w.mocap_id + 2] = q.y();
+    d->mocap_quat[4 * w.mocap_id + 3] = q.z();
+    physics_step();
+    if (settings_.real_time_factor > 0 && i % 25 == 0) {
+      const auto due = start + std::chrono::duration<double>(i * dt / settings_.real_time_factor);
+      std::this_thread::sleep_until(std::chrono::time_point_cast<std::chrono::steady_clock::duration>(due));
+    }
+    if (settings_.protective_stop_force > 0 && i % 5 == 0) {
+      // Contact force on the hand along its approach axis (pushing into the pile or the table);
+      // the squeeze itself is across that axis and does not count.
+      const Vec3 approach(d->xmat[9 * w.hand_body + 2], d->xmat[9 * w.hand_body + 5], d->xmat[9 * w.hand_body + 8]);
+      double along = 0;
+      for (int c = 0; c < d->ncon; ++c) {
+        const mjContact& con = d->contact[c];
+        const bool h1 = w.look[static_cast<std::size_t>(con.geom1)].object_id == -2;
+        const bool h2 = w.look[static_cast<std::size_t>(con.geom2)].object_id == -2;
+        if (h1 == h2) continue;
+        mjtNum f[6];
+        mj_contactForce(w.m, d, c, f);
+        const Vec3 world_force = f[0] * Vec3(con.frame[0], con.frame[1], con.frame[2]) +
+                                 f[1] * Vec3(con.frame[3], con.frame[4], con.frame[5]) +
+                                 f[2] * Vec3(con.frame[6], con.frame[7], con.frame[8]);
+        along += std::abs(world_force.dot(approach));
+      }
+      if (along > settings_.protective_stop_force) {
+        // Halt where the hand is, as a protective stop would.
+        for (int k = 0; k < 3; ++k) d->mocap_pos[3 * w.mocap_id + k] = d->xpos[3 * w.hand_body + k];
+        for (int k = 0; k < 4; ++k) d->mocap_quat[4 * w.mocap_id + k] = d->xquat[4 * w.hand_body + k];
+        w.arm_mode = "protective_stop";
+        w.arm_fault = true;
+        std::ostringstream s;
+        s << "sim_ur5: protective stop: " << static_cast<int>(along) << " N contact force along the approach axis";
+        return Status::error(ErrorCode::DeviceFault, s.str());
+      }
+    }
+  }
+  if (auto q = ur5_nearest_solution(flange_in_base(target), w.joints, settings_.ur5_limits)) w.joints = *q;
+  return Status::success();
+}
+
+Status SimCell::gripper_move(double width, double speed, double force) {
+  SimWorld& w = *world_;
+  if (!std::isfinite(width) || !std::isfinite(speed) || !std::isfinite(force))
+    return Status::error(ErrorCode::InvalidInput, "sim_2f85: width, speed and force must be finite");
+  width = std::clamp(width, gripper_.min_stroke, gripper_.max_stroke);
+  const double target = std::clamp((gripper_.max_stroke - width) / 2, 0.0, w.pad_range);
+  const double current = gripper_state().width_m;
+  const bool closing = width < current - 5e-4;
+  if (closing) {
+    w.z_at_close.assign(w.objects.size(), 0.0);
+    for (std::size_t i = 0; i < w.objects.size(); ++i) w.z_at_close[i] = w.d->xpos[3 * w.object_body[i] + 2];
+    w.grasp_active = true;
+    w.lifted_last.clear();
+    w.m->opt.noslip_iterations = settings_.grasp_noslip_iterations;
+  } else if (w.grasp_active) {
+    w.lifted_last = held_objects();
+    w.grasp_active = false;
+  }
+  // Pad speed capped at 0.1 m/s: faster pads tunnel through thin convex meshes (notes §3).
+  w.pad_speed = std::clamp(speed / 2, 0.005, 0.1);
+  w.grip_force = std::clamp(force, 0.0, gripper_.max_grip_force);
+  w.pad_target[0] = w.pad_target[1] = target;
+  const double dt = w.m->opt.timestep;
+  int still = 0;
+  for (int i = 0; i < static_cast<int>(4.0 / dt); ++i) {
+    physics_step();
+    bool done = true;
+    bool stalled = true;
+    for (int k = 0; k < 2; ++k) {
+      const double q = w.d->qpos[w.pad_qpos[k]], qd = w.d->qvel[w.pad_dof[k]];
+      done = done && w.pad_ref[k] == target && std::abs(q - target) < 5e-4;
+      stalled = stalled && w.pad_ref[k] == target && std::abs(qd) < 2e-3;
+    }
+    still = stalled ? still + 1 : 0;
+    if (done || still * dt > 0.05) break;
+  }
+  if (!closing) w.m->opt.noslip_iterations = 0;
+  return Status::success();
+}
+
+GripperState SimCell::gripper_state() const {
+  const SimWorld& w = *world_;
+  GripperState s;
+  s.width_m = gripper_.max_stroke - w.d->qpos[w.pad_qpos[0]] - w.d->qpos[w.pad_qpos[1]];
+  const double commanded = gripper_.max_stroke - 2 * w.pad_target[0];
+  s.object_detected = w.grasp_active && s.width_m > commanded + 0.002;
+  s.force_n = w.grip_force;
+  return s;
+}
+
+ArmSnapshot SimCell::arm_snapshot() const {
+  const SimWorld& w = *world_;
+  ArmSnapshot a;
+  a.joints = w.joints;
+  const mjtNum* p = w.d->mocap_pos + 3 * w.mocap_id;
+  const mjtNum* q = w.d->mocap_quat + 4 * w.mocap_id;
+  Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
+  t.linear() = Eigen::Quaterniond(q[0], q[1], q[2], q[3]).normalized().toRotationMatrix();
+  t.translation() = Vec3(p[0], p[1], p[2]);
+  a.tool_in_table = Pose::from_isometry(t);
+  a.mode = w.arm_mode;
+  a.fault = w.arm_fault;
+  return a;
+}
+
+std::vector<int> SimCell::held_objects() const {
+  const SimWorld& w = *world_;
+  std::vector<int> held;
+  if (w.z_at_close.size() != w.objects.size()) return held;
+  const mjtNum* h = w.d->xpos + 3 * w.hand_body;
+  for (std::size_t i = 0; i < w.objects.size(); ++i) {
+    if (w.in_bin[i]) continue;
+    const mjtNum* p = w.d->xpos + 3 * w.object_body[i];
+    const bool risen = p[2] - w.z_at_close[i] > settings_.lift_threshold;
+    const bool near_hand = std::hypot(p[0] - h[0], p[1] - h[1]) < 0.10;  // between/under the pads, not flung away
+    if (risen && near_hand) held.push_back(static_cast<int>(i));
+  }
+  return held;
+}
+
+std::optional<GroundTruth> SimCell::ground_truth() const {
+  if (!world_) return std::nullopt;
+  const SimWorld& w = *world_;
+  GroundTruth gt;
+  const double half = settings_.workspace_size / 2;
+  for (std::size_t i = 0; i < w.objects.size(); ++i) {
+    if (w.in_bin[i]) continue;
+    const mjtNum* p = w.d->xpos + 3 * w.object_body[i];
+    const bool inside = std::abs(p[0]) <= half && std::abs(p[1]) <= half && p[2] > -0.05;
+    (inside ? gt.objects_in_workspace : gt.objects_out_of_workspace).push_back(static_cast<int>(i));
+  }
+  gt.lifted_last_attempt = w.grasp_active ? held_objects() : w.lifted_last;
+  gt.object_at = [this](double x, double y) -> std::optional<int> {
+    const SimWorld& sw = *world_;
+    const mjtNum pnt[3] = {x, y, 2.0}, vec[3] = {0, 0, -1};
+    const mjtByte groups[6] = {0, 1, 0, 0, 0, 0};  // object geoms only
+    int geom = -1;
+    if (mj_ray(sw.m, sw.d, pnt, vec, groups, 0, -1, &geom) < 0 || geom < 0) return std::nullopt;
+    const int id = sw.look[static_cast<std::size_t>(geom)].object_id;
+    if (id < 0 || sw.in_bin[static_cast<std::size_t>(id)]) return std::nullopt;
+    return id;
+  };
+  return gt;
+}
+
+}  // namespace pilegrasp::sim

@@ -1,0 +1,284 @@
+#include "world.hpp"
+
+#include <pilegrasp/status.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <iomanip>
+#include <memory>
+#include <sstream>
+
+namespace pilegrasp::sim {
+namespace {
+
+using Vec3 = Eigen::Vector3d;
+
+struct Num {
+  double v;
+};
+std::ostream& operator<<(std::ostream& o, Num n) { return o << std::setprecision(10) << n.v; }
+std::string v3(const Vec3& v) {
+  std::ostringstream s;
+  s << Num{v.x()} << ' ' << Num{v.y()} << ' ' << Num{v.z()};
+  return s.str();
+}
+std::string quat(const Eigen::Quaterniond& q) {
+  std::ostringstream s;
+  s << Num{q.w()} << ' ' << Num{q.x()} << ' ' << Num{q.y()} << ' ' << Num{q.z()};
+  return s.str();
+}
+Eigen::Quaterniond quat_of(const Pose& p) { return Eigen::Quaterniond(p.isometry().linear()).normalized(); }
+std::string rgba(const Vec3& c, double a = 1.0) {
+  std::ostringstream s;
+  s << Num{c.x()} << ' ' << Num{c.y()} << ' ' << Num{c.z()} << ' ' << Num{a};
+  return s.str();
+}
+
+const char* type_name(ObjectPart::Shape s) {
+  switch (s) {
+    case ObjectPart::Shape::Box: return "box";
+    case ObjectPart::Shape::Sphere: return "sphere";
+    case ObjectPart::Shape::Capsule: return "capsule";
+    case ObjectPart::Shape::Cylinder: return "cylinder";
+    case ObjectPart::Shape::Ellipsoid: return "ellipsoid";
+    case ObjectPart::Shape::ConvexMesh: return "mesh";
+  }
+  return "box";
+}
+
+void wall_box(std::ostream& x, const std::string& name, const Vec3& pos, const Vec3& half, const Vec3& colour) {
+  x << "    <geom name=\"" << name << "\" type=\"box\" pos=\"" << v3(pos) << "\" size=\"" << v3(half) << "\" rgba=\""
+    << rgba(colour) << "\" group=\"0\"/>\n";
+}
+
+void square_walls(std::ostream& x, const std::string& prefix, const Eigen::Vector2d& centre, double inner, double height,
+                  const Vec3& colour) {
+  const double t = 0.01, h = height / 2, o = inner / 2 + t;
+  wall_box(x, prefix + "0", {centre.x() + o, centre.y(), h}, {t, o + t, h}, colour);
+  wall_box(x, prefix + "1", {centre.x() - o, centre.y(), h}, {t, o + t, h}, colour);
+  wall_box(x, prefix + "2", {centre.x(), centre.y() + o, h}, {o - t, t, h}, colour);
+  wall_box(x, prefix + "3", {centre.x(), centre.y() - o, h}, {o - t, t, h}, colour);
+}
+
+}  // namespace
+
+SimWorld::~SimWorld() {
+  if (d) mj_deleteData(d);
+  if (m) mj_deleteModel(m);
+}
+
+std::string build_world_xml(const CellSettings& s, const GripperDescription& g, const WorldLayout& layout) {
+  std::ostringstream x;
+  x << "<mujoco model=\"pilegrasp_cell\">\n"
+    << "  <compiler autolimits=\"true\" angle=\"radian\"/>\n"
+    // Elliptic cones: slip at 2 mu F = m g within ~2 % (notes); pyramidal is far off.
+    << "  <option timestep=\"" << Num{s.timestep} << "\" cone=\"elliptic\" impratio=\"10\" noslip_iterations=\"0\"/>\n"
+    << "  <size nstack=\"1000000\" njmax=\"3000\" nconmax=\"800\"/>\n"
+    << "  <default>\n"
+    << "    <default class=\"obj\"><geom condim=\"4\" solref=\"0.005 1\" group=\"1\"/></default>\n"
+    << "    <default class=\"pad\"><geom type=\"box\" condim=\"4\" priority=\"1\" friction=\"" << Num{g.friction_coefficient}
+    << ' ' << Num{g.moment_friction_coefficient} << " 0.0001\" solref=\"0.004 1\" solimp=\"0.95 0.99 0.001\" group=\"2\"/></default>\n"
+    << "    <default class=\"hand\"><geom condim=\"3\" friction=\"0.3 0.005 0.0001\" group=\"2\"/></default>\n"
+    << "  </default>\n";
+  // Meshes: vertices only, so MuJoCo builds (and collides) each part's convex hull.
+  x << "  <asset>\n";
+  for (std::size_t i = 0; i < layout.objects.size(); ++i) {
+    const auto& parts = layout.objects[i].parts;
+    for (std::size_t k = 0; k < parts.size(); ++k) {
+      if (parts[k].shape != ObjectPart::Shape::ConvexMesh) continue;
+      x << "    <mesh name=\"m_" << i << '_' << k << "\" vertex=\"";
+      for (const auto& v : parts[k].vertices) x << v3(v) << ' ';
+      x << "\"/>\n";
+    }
+  }
+  x << "  </asset>\n  <worldbody>\n";
+  // The table is a plane (a thin box lets objects sink through under load: notes §2).
+  x << "    <geom name=\"table\" type=\"plane\" size=\"2 2 0.01\" rgba=\"" << rgba(s.table_colour)
+    << "\" condim=\"6\" friction=\"1 0.005 0.001\" group=\"0\"/>\n";
+  square_walls(x, "bin_wall_", s.bin_centre, s.bin_size, s.bin_wall_height, {0.85, 0.85, 0.85});
+  if (layout.drop_box) square_walls(x, "drop_wall_", layout.drop_centre, s.drop_box_size, layout.drop_wall_height, {1, 1, 1});
+
+  // Hand: TCP frame (z = approach, x = closing), free-jointed and welded to the mocap target.
+  // A hand that is a child of a mocap body cannot lift anything in 2.2.2 (notes G8).
+  const Vec3 hp = layout.hand_pose.position;
+  const std::string hq = quat(quat_of(layout.hand_pose));
+  const double c = s.tcp_above_tips, depth = g.finger_depth, thick = g.finger_thickness, width = g.finger_width;
+  const double open = g.max_stroke;
+  const double pad_range = std::max(0.0, (g.max_stroke - g.min_stroke) / 2);
+  const double finger_z = c - depth - 0.015, palm_z = c - depth - 0.03 - 0.015, coupling_z = palm_z - 0.015 - 0.03;
+  x << "    <body name=\"tcp_target\" mocap=\"true\" pos=\"" << v3(hp) << "\" quat=\"" << hq << "\"/>\n"
+    << "    <body name=\"hand\" pos=\"" << v3(hp) << "\" quat=\"" << hq << "\">\n"
+    << "      <freejoint name=\"hand_free\"/>\n"
+    << "      <geom name=\"hand_palm\" class=\"hand\" type=\"box\" pos=\"0 0 " << Num{palm_z} << "\" size=\""
+    << Num{open / 2 + thick + 0.005} << " 0.03 0.015\" mass=\"0.6\" rgba=\"0.15 0.15 0.15 1\"/>\n"
+    << "      <geom name=\"hand_coupling\" class=\"hand\" type=\"cylinder\" pos=\"0 0 " << Num{coupling_z}
+    << "\" size=\"0.04 0.03\" mass=\"0.3\" rgba=\"0.3 0.3 0.32 1\"/>\n";
+  for (int side = 0; side < 2; ++side) {
+    const double sign = side == 0 ? -1.0 : 1.0;
+    const char* name = side == 0 ? "pad_left" : "pad_right";
+    x << "      <body name=\"" << name << "\" pos=\"" << Num{sign * (open / 2 + thick / 2)} << " 0 0\">\n"
+      << "        <joint name=\"" << name << "_slide\" type=\"slide\" axis=\"" << Num{-sign} << " 0 0\" range=\"0 "
+      << Num{pad_range} << "\" damping=\"50\"/>\n"
+      << "        <geom name=\"" << name << "_pad\" class=\"pad\" pos=\"0 0 " << Num{c - depth / 2} << "\" size=\""
+      << Num{thick / 2} << ' ' << Num{width / 2} << ' ' << Num{depth / 2} << "\" mass=\"0.04\" rgba=\"0.2 0.2 0.2 1\"/>\n"
+      << "        <geom name=\"" << name << "_finger\" class=\"hand\" type=\"box\" pos=\"0 0 " << Num{finger_z} << "\" size=\""
+      << Num{thick / 2} << ' ' << Num{width / 2} << " 0.015\" mass=\"0.03\" rgba=\"0.4 0.4 0.42 1\"/>\n"
+      << "      </body>\n";
+  }
+  x << "    </body>\n";
+
+  for (std::size_t i = 0; i < layout.objects.size(); ++i) {
+    const ObjectSpec& o = layout.objects[i];
+    x << "    <body name=\"obj_" << i << "\" pos=\"" << v3(layout.poses[i].position) << "\" quat=\""
+      << quat(quat_of(layout.poses[i])) << "\">\n      <freejoint/>\n";
+    for (std::size_t k = 0; k < o.parts.size(); ++k) {
+      const ObjectPart& p = o.parts[k];
+      x << "      <geom name=\"obj_" << i << "_g_" << k << "\" class=\"obj\" type=\"" << type_name(p.shape) << "\"";
+      if (p.shape == ObjectPart::Shape::ConvexMesh) {
+        x << " mesh=\"m_" << i << '_' << k << "\"";
+      } else {
+        Vec3 size = p.size;
+        const int n = p.shape == ObjectPart::Shape::Sphere ? 1 : (p.shape == ObjectPart::Shape::Capsule || p.shape == ObjectPart::Shape::Cylinder) ? 2 : 3;
+        x << " size=\"" << Num{size.x()};
+        if (n >= 2) x << ' ' << Num{size.y()};
+        if (n >= 3) x << ' ' << Num{size.z()};
+        x << "\"";
+      }
+      x << " pos=\"" << v3(p.position) << "\" quat=\"" << quat(p.orientation) << "\" rgba=\"" << rgba(p.colour)
+        << "\" friction=\"" << Num{o.friction} << ' ' << Num{o.torsional_friction} << " 0.0001\"/>\n";
+    }
+    x << "    </body>\n";
+  }
+  x << "  </worldbody>\n"
+    << "  <equality><weld body1=\"tcp_target\" body2=\"hand\" solref=\"0.005 1\"/></equality>\n"
+    << "  <actuator>\n";
+  const double max_force = g.max_grip_force * 1.5 + 50;
+  for (const char* name : {"pad_left", "pad_right"})
+    x << "    <motor name=\"" << name << "_drive\" joint=\"" << name << "_slide\" ctrlrange=\"" << Num{-max_force} << ' '
+      << Num{max_force} << "\"/>\n";
+  x << "  </actuator>\n</mujoco>\n";
+  return x.str();
+}
+
+namespace {
+
+void geom_local_bounds(const mjModel* m, int g, Vec3& lo, Vec3& hi) {
+  const mjtNum* sz = m->geom_size + 3 * g;
+  switch (m->geom_type[g]) {
+    case mjGEOM_SPHERE: lo = -Vec3::Constant(sz[0]); break;
+    case mjGEOM_CAPSULE: lo = -Vec3(sz[0], sz[0], sz[0] + sz[1]); break;
+    case mjGEOM_CYLINDER: lo = -Vec3(sz[0], sz[0], sz[1]); break;
+    case mjGEOM_ELLIPSOID:
+    case mjGEOM_BOX: lo = -Vec3(sz[0], sz[1], sz[2]); break;
+    case mjGEOM_MESH: {
+      const int mesh = m->geom_dataid[g];
+      const int adr = m->mesh_vertadr[mesh], n = m->mesh_vertnum[mesh];
+      lo = Vec3::Constant(1e9);
+      hi = Vec3::Constant(-1e9);
+      for (int i = 0; i < n; ++i) {
+        const float* v = m->mesh_vert + 3 * (adr + i);
+        const Vec3 p(v[0], v[1], v[2]);
+        lo = lo.cwiseMin(p);
+        hi = hi.cwiseMax(p);
+      }
+      return;
+    }
+    default: lo = -Vec3::Constant(m->geom_rbound[g]); break;
+  }
+  hi = -lo;
+}
+
+}  // namespace
+
+std::unique_ptr<SimWorld> compile_world(const std::string& xml, const CellSettings& s, const GripperDescription& g,
+                                        const WorldLayout& layout) {
+  auto vfs = std::make_unique<mjVFS>();
+  mj_defaultVFS(vfs.get());
+  const char* file = "pilegrasp_cell.xml";
+  if (mj_makeEmptyFileVFS(vfs.get(), file, static_cast<int>(xml.size())) != 0)
+    throw InputError("sim_mujoco: cannot create the virtual model file");
+  const int index = mj_findFileVFS(vfs.get(), file);
+  std::memcpy(vfs->filedata[index], xml.data(), xml.size());
+  char error[1000] = "";
+  mjModel* m = mj_loadXML(file, vfs.get(), error, sizeof(error));
+  mj_deleteVFS(vfs.get());
+  if (!m) throw InputError(std::string("sim_mujoco: MuJoCo rejected the generated world: ") + error);
+  auto w = std::make_unique<SimWorld>();
+  w->m = m;
+  w->d = mj_makeData(m);
+  w->objects = layout.objects;
+
+  auto id = [&](mjtObj type, const std::string& name) {
+    const int i = mj_name2id(m, type, name.c_str());
+    if (i < 0) throw InputError("sim_mujoco: generated world lacks '" + name + "'");
+    return i;
+  };
+  // Object masses: the compiler used density 1000 over each object's parts; scale body mass and
+  // inertia to the object's mass (or to its density for meshes without one).
+  for (std::size_t i = 0; i < layout.objects.size(); ++i) {
+    const int b = id(mjOBJ_BODY, "obj_" + std::to_string(i));
+    const int j = m->body_jntadr[b];
+    w->object_body.push_back(b);
+    w->object_qpos.push_back(m->jnt_qposadr[j]);
+    w->object_dof.push_back(m->jnt_dofadr[j]);
+    const double target = layout.objects[i].mass > 0 ? layout.objects[i].mass : m->body_mass[b] * (-layout.objects[i].mass / 1000.0);
+    const double scale = target / m->body_mass[b];
+    m->body_mass[b] *= scale;
+    for (int k = 0; k < 3; ++k) m->body_inertia[3 * b + k] *= scale;
+    w->objects[i].mass = target;
+  }
+  // mj_setConst leaves qpos at qpos_spring: reset afterwards (notes G5).
+  mj_setConst(m, w->d);
+  mj_resetData(m, w->d);
+
+  w->in_bin.assign(layout.objects.size(), 0);
+  w->table_geom = id(mjOBJ_GEOM, "table");
+  w->hand_body = id(mjOBJ_BODY, "hand");
+  w->mocap_id = m->body_mocapid[id(mjOBJ_BODY, "tcp_target")];
+  const char* pads[2] = {"pad_left", "pad_right"};
+  for (int k = 0; k < 2; ++k) {
+    const int j = id(mjOBJ_JOINT, std::string(pads[k]) + "_slide");
+    w->pad_qpos[k] = m->jnt_qposadr[j];
+    w->pad_dof[k] = m->jnt_dofadr[j];
+    w->pad_act[k] = id(mjOBJ_ACTUATOR, std::string(pads[k]) + "_drive");
+  }
+  w->pad_range = std::max(0.0, (g.max_stroke - g.min_stroke) / 2);
+
+  w->look.resize(static_cast<std::size_t>(m->ngeom));
+  for (int gi = 0; gi < m->ngeom; ++gi) {
+    GeomLook& look = w->look[static_cast<std::size_t>(gi)];
+    const char* raw = mj_id2name(m, mjOBJ_GEOM, gi);
+    const std::string name = raw ? raw : "";
+    const float* c = m->geom_rgba + 4 * gi;
+    look.colour = look.colour2 = Vec3(c[0], c[1], c[2]);
+    geom_local_bounds(m, gi, look.local_min, look.local_max);
+    if (name.rfind("obj_", 0) == 0) {
+      const auto sep = name.find("_g_");
+      const int i = std::stoi(name.substr(4, sep - 4));
+      const int k = std::stoi(name.substr(sep + 3));
+      const ObjectPart& p = layout.objects[static_cast<std::size_t>(i)].parts[static_cast<std::size_t>(k)];
+      look.colour = p.colour;
+      look.colour2 = p.colour2;
+      look.pattern = p.pattern;
+      look.period = p.pattern_period;
+      look.object_id = i;
+    } else if (m->geom_bodyid[gi] != 0) {
+      look.object_id = -2;  // the hand (and its pads)
+      w->hand_geoms.push_back(gi);
+    } else if (name.rfind("drop_wall_", 0) == 0) {
+      look.drawn = false;  // the pile is dropped from this box; a camera never sees it
+      w->drop_wall_geoms.push_back(gi);
+    } else if (name == "table") {
+      look.drawn = false;  // drawn analytically
+    }
+  }
+
+  // Gripper open, holding its opening.
+  for (int k = 0; k < 2; ++k) w->pad_ref[k] = w->pad_target[k] = 0.0;
+  w->grip_force = std::min(20.0, g.max_grip_force);
+  mj_forward(m, w->d);
+  return w;
+}
+
+}  // namespace pilegrasp::sim
