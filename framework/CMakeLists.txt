@@ -22,7 +22,6 @@ pilegrasp_target_defaults(pilegrasp_framework)
 # The host executable. Subcommands live one per file in app/ and register themselves.
 file(GLOB PILEGRASP_APP_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/app/*.cpp)
 add_executable(pilegrasp ${PILEGRASP_APP_SOURCES})
-find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
 target_link_libraries(pilegrasp PRIVATE pilegrasp::framework CLI11::CLI11 spdlog::spdlog
   nlohmann_json::nlohmann_json yaml-cpp opencv_core opencv_imgproc opencv_imgcodecs)
 target_include_directories(pilegrasp PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/app)

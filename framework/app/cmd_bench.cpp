@@ -109,7 +109,8 @@ std::vector<json> normalise(std::vector<json> piles, const std::vector<std::stri
     const std::string v = p["variant"];
     auto it = std::find(order.begin(), order.end(), v);
     const std::size_t rank = it == order.end() ? order.size() : static_cast<std::size_t>(it - order.begin());
-    m[{rank, p["pile"].get<int>()}] = std::move(p);
+    const int pile_index = p["pile"].get<int>();  // before the move below
+    m[{rank, pile_index}] = std::move(p);
   }
   std::vector<json> out;
   for (auto& [k, v] : m) out.push_back(std::move(v));
