@@ -9,10 +9,10 @@ namespace {
 using namespace pilegrasp;
 namespace g = pilegrasp::grasping;
 
-std::vector<GraspHypothesis> sample(const Scene& scene) {
+std::vector<GraspHypothesis> sample(const Scene& scene, const g::ParallelLinesOptions& options = {}) {
   std::vector<GraspHypothesis> all;
   for (const auto& o : scene.objects) {
-    auto h = g::sample_parallel_lines(o, {});
+    auto h = g::sample_parallel_lines(o, options);
     all.insert(all.end(), h.begin(), h.end());
   }
   return all;
@@ -65,11 +65,15 @@ void BM_Interference(benchmark::State& state) {
   count(state, h);
 }
 
+// Args: line spacing in mm, angle step in degrees (the defaults are 5 mm and 10 deg).
 void BM_SampleFilterInterference(benchmark::State& state) {
   const Scene scene = g::bench::pile_scene();
+  g::ParallelLinesOptions options;
+  options.line_spacing = static_cast<double>(state.range(0)) * 1e-3;
+  options.angle_step_deg = static_cast<double>(state.range(1));
   std::vector<GraspHypothesis> h;
   for (auto _ : state) {
-    h = sample(scene);
+    h = sample(scene, options);
     filter(scene, h);
     ObjectRanking r = g::rank_by_interference(scene, h);
     benchmark::DoNotOptimize(r.order.data());
@@ -82,5 +86,5 @@ void BM_SampleFilterInterference(benchmark::State& state) {
 BENCHMARK(BM_Sample)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Filters)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Interference)->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_SampleFilterInterference)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_SampleFilterInterference)->Args({5, 10})->Args({10, 20})->Unit(benchmark::kMillisecond);
 BENCHMARK_MAIN();
