@@ -1,0 +1,244 @@
+// Segments -> DetectedObject: contours with holes, table-frame polygon, centroid, height, volume.
+#include "cv_views.hpp"
+#include "polygon.hpp"
+
+#include <opencv2/imgproc.hpp>
+
+#include <algorithm>
+#include <cmath>
+
+namespace pilegrasp::perception {
+
+namespace {
+
+struct SegmentStats {
+  cv::Rect box;
+  int pixels = 0;
+  int valid = 0;
+  int boundary = 0;  ///< pixels with a 4-neighbour of another label (or background)
+  int shared = 0;    ///< of those, next to another segment
+  bool seen = false;
+};
+
+struct ContourSet {
+  std::vector<cv::Point> outer;
+  std::vector<std::vector<cv::Point>> holes;
+};
+
+/// Largest outer contour of a binary image and its holes of at least `min_hole_area` (in the
+/// image's own squared units), via the two-level RETR_CCOMP hierarchy.
+ContourSet largest_contour_with_holes(const cv::Mat& bin, double min_hole_area, int method) {
+  std::vector<std::vector<cv::Point>> contours;
+  std::vector<cv::Vec4i> hierarchy;
+  cv::findContours(bin, contours, hierarchy, cv::RETR_CCOMP, method);
+  ContourSet out;
+  int best = -1;
+  double best_area = -1;
+  for (int i = 0; i < static_cast<int>(contours.size()); ++i) {
+    if (hierarchy[i][3] >= 0) continue;  // a hole
+    const double a = cv::contourArea(contours[i]);
+    if (a > best_area || (a == best_area && contours[i].size() > contours[best].size())) { best = i; best_area = a; }
+  }
+  if (best < 0) return out;
+  out.outer = contours[best];
+  for (int c = hierarchy[best][2]; c >= 0; c = hierarchy[c][0])
+    if (cv::contourArea(contours[c]) >= min_hole_area) out.holes.push_back(contours[c]);
+  return out;
+}
+
+PixelContour to_pixel_contour(const std::vector<cv::Point>& c, cv::Point offset) {
+  PixelContour out;
+  out.reserve(c.size());
+  for (const auto& p : c) out.emplace_back(p.x + offset.x, p.y + offset.y);
+  return out;
+}
+
+void orient(Polygon2d& poly, bool counter_clockwise) {
+  if ((detail::signed_area(poly) > 0) != counter_clockwise) std::reverse(poly.begin(), poly.end());
+}
+
+double quantile(std::vector<float>& values, double q) {
+  if (values.empty()) return 0.0;
+  const auto k = static_cast<std::size_t>(std::clamp(q, 0.0, 1.0) * static_cast<double>(values.size() - 1));
+  std::nth_element(values.begin(), values.begin() + static_cast<std::ptrdiff_t>(k), values.end());
+  return values[k];
+}
+
+}  // namespace
+
+std::vector<DetectedObject> objects_from_labels(const RgbdFrame& frame, const TableView& view,
+                                                const LabelImage& labels, const FootprintOptions& options) {
+  const int w = frame.width(), h = frame.height();
+  std::vector<SegmentStats> stats(static_cast<std::size_t>(labels.count) + 1);
+  for (int v = 0; v < h; ++v)
+    for (int u = 0; u < w; ++u) {
+      const std::size_t i = view.index(u, v);
+      const int l = labels.data[i];
+      if (l <= 0) continue;
+      auto& s = stats[l];
+      s.box = s.seen ? (s.box | cv::Rect(u, v, 1, 1)) : cv::Rect(u, v, 1, 1);
+      s.seen = true;
+      ++s.pixels;
+      s.valid += std::isfinite(view.z[i]);
+      const int nb[4] = {u > 0 ? labels.data[i - 1] : 0, u + 1 < w ? labels.data[i + 1] : 0,
+                         v > 0 ? labels.data[i - w] : 0, v + 1 < h ? labels.data[i + w] : 0};
+      bool boundary = false, shared = false;
+      for (int o : nb) {
+        if (o != l) boundary = true;
+        if (o != l && o > 0) shared = true;
+      }
+      s.boundary += boundary;
+      s.shared += shared;
+    }
+
+  const Eigen::Matrix3d r = view.camera_to_table.topLeftCorner<3, 3>();
+  const Eigen::Vector3d t = view.camera_to_table.topRightCorner<3, 1>();
+  const auto& k = frame.intrinsics;
+  std::vector<DetectedObject> objects;
+  for (int l = 1; l <= labels.count; ++l) {
+    const SegmentStats& s = stats[l];
+    if (!s.seen || s.valid < 3) continue;
+    // Image-space mask and contours (the paper's pixel contours; holes via the hierarchy).
+    cv::Mat seg(s.box.height + 2, s.box.width + 2, CV_8UC1, cv::Scalar(0));
+    std::vector<float> heights;
+    heights.reserve(static_cast<std::size_t>(s.valid));
+    double volume = 0, valid_area = 0;
+    double min_x = 1e30, max_x = -1e30, min_y = 1e30, max_y = -1e30;
+    for (int v = s.box.y; v < s.box.y + s.box.height; ++v)
+      for (int u = s.box.x; u < s.box.x + s.box.width; ++u) {
+        const std::size_t i = view.index(u, v);
+        if (labels.data[i] != l) continue;
+        seg.at<std::uint8_t>(v - s.box.y + 1, u - s.box.x + 1) = 255;
+        const float z = view.z[i];
+        if (!std::isfinite(z)) continue;
+        heights.push_back(z);
+        volume += std::max(0.0f, z) * view.pixel_area[i];
+        valid_area += view.pixel_area[i];
+        min_x = std::min<double>(min_x, view.x[i]); max_x = std::max<double>(max_x, view.x[i]);
+        min_y = std::min<double>(min_y, view.y[i]); max_y = std::max<double>(max_y, view.y[i]);
+      }
+    const double top = quantile(heights, options.top_height_quantile);
+    const double mean_pixel_area = valid_area / static_cast<double>(s.valid);
+    const cv::Point offset(s.box.x - 1, s.box.y - 1);
+    const ContourSet image = largest_contour_with_holes(seg, options.min_hole_area / mean_pixel_area, cv::CHAIN_APPROX_NONE);
+    if (image.outer.size() < 3) continue;
+
+    Polygon2d outer;
+    std::vector<Polygon2d> holes;
+    if (options.mode == FootprintMode::ProjectedPoints) {
+      // Top-view raster: each valid pixel is splatted with its own footprint at its (x, y).
+      double cell = options.cell_size;
+      const double pad = 2.0 * std::sqrt(mean_pixel_area) + (options.close_cells + 2) * cell;
+      while ((max_x - min_x + 2 * pad) / cell > 4096 || (max_y - min_y + 2 * pad) / cell > 4096) cell *= 2;
+      const double x0 = min_x - pad, y0 = min_y - pad;
+      const int gw = static_cast<int>(std::ceil((max_x - min_x + 2 * pad) / cell)) + 1;
+      const int gh = static_cast<int>(std::ceil((max_y - min_y + 2 * pad) / cell)) + 1;
+      cv::Mat grid(gh, gw, CV_8UC1, cv::Scalar(0));
+      for (int v = s.box.y; v < s.box.y + s.box.height; ++v)
+        for (int u = s.box.x; u < s.box.x + s.box.width; ++u) {
+          const std::size_t i = view.index(u, v);
+          if (labels.data[i] != l || !std::isfinite(view.z[i])) continue;
+          const double half = 0.5 * std::sqrt(static_cast<double>(view.pixel_area[i]));
+          // Cells whose centre lies inside the splat square.
+          const int c0 = static_cast<int>(std::ceil((view.x[i] - half - x0) / cell - 0.5));
+          const int c1 = static_cast<int>(std::floor((view.x[i] + half - x0) / cell - 0.5));
+          const int r0 = static_cast<int>(std::ceil((view.y[i] - half - y0) / cell - 0.5));
+          const int r1 = static_cast<int>(std::floor((view.y[i] + half - y0) / cell - 0.5));
+          for (int rr = std::max(r0, 0); rr <= std::min(r1, gh - 1); ++rr) {
+            auto* g = grid.ptr<std::uint8_t>(rr);
+            for (int cc = std::max(c0, 0); cc <= std::min(c1, gw - 1); ++cc) g[cc] = 255;
+          }
+        }
+      if (options.close_cells > 0)
+        cv::morphologyEx(grid, grid, cv::MORPH_CLOSE, detail::disc(options.close_cells));
+      const ContourSet top_view = largest_contour_with_holes(grid, options.min_hole_area / (cell * cell), cv::CHAIN_APPROX_SIMPLE);
+      if (top_view.outer.size() < 3) continue;
+      auto to_metres = [&](const std::vector<cv::Point>& c, bool is_hole) {
+        std::vector<cv::Point> simple;
+        cv::approxPolyDP(c, simple, options.polygon_tolerance / cell, true);
+        if (simple.size() < 3) simple = c;
+        Polygon2d poly;
+        for (const auto& p : simple) poly.emplace_back(x0 + (p.x + 0.5) * cell, y0 + (p.y + 0.5) * cell);
+        // The contour runs through the centres of the boundary cells: move it to their outer edge.
+        return detail::offset_polygon(poly, 0.5 * cell, is_hole);
+      };
+      outer = to_metres(top_view.outer, false);
+      for (const auto& hc : top_view.holes) holes.push_back(to_metres(hc, true));
+    } else {
+      // Lift the image contour at the object's top height: ray from the camera through the pixel
+      // intersected with the horizontal plane z = top (never the pixel's own depth).
+      auto lift = [&](const std::vector<cv::Point>& c, bool is_hole) {
+        std::vector<cv::Point> simple;
+        cv::approxPolyDP(c, simple, 0.5, true);
+        if (simple.size() < 3) simple = c;
+        std::vector<Eigen::Vector2d> px;
+        for (const auto& p : simple) px.emplace_back(p.x + offset.x, p.y + offset.y);
+        px = detail::offset_polygon(px, 0.5, is_hole);  // pixel centres -> pixel edges
+        Polygon2d poly;
+        for (const auto& p : px) {
+          const Eigen::Vector3d ray((p.x() - k.cx) / k.fx, (p.y() - k.cy) / k.fy, 1.0);
+          const Eigen::Vector3d dir = r * ray;
+          if (std::abs(dir.z()) < 1e-9) continue;
+          const double along = (top - t.z()) / dir.z();
+          const Eigen::Vector3d q = t + along * dir;
+          poly.emplace_back(q.x(), q.y());
+        }
+        return poly;
+      };
+      outer = lift(image.outer, false);
+      for (const auto& hc : image.holes) holes.push_back(lift(hc, true));
+    }
+    if (outer.size() < 3) continue;
+    orient(outer, true);
+    for (auto& hp : holes) orient(hp, false);
+    double area = detail::signed_area(outer);
+    Eigen::Vector2d moment = detail::signed_moment(outer);
+    for (const auto& hp : holes) { area += detail::signed_area(hp); moment += detail::signed_moment(hp); }
+    if (area < options.min_area) continue;
+
+    DetectedObject o;
+    o.contour_px = to_pixel_contour(image.outer, offset);
+    for (const auto& hc : image.holes) o.holes_px.push_back(to_pixel_contour(hc, offset));
+    o.polygon_m = std::move(outer);
+    o.holes_m = std::move(holes);
+    const Eigen::Vector2d c = moment / area;
+    o.centroid_m = Eigen::Vector3d(c.x(), c.y(), 0.5 * top);
+    o.area_m2 = area;
+    o.top_height_m = top;
+    o.volume_m3 = volume;
+    // Confidence: share of pixels with depth, lowered when the outline is mostly a watershed
+    // line to other segments (where ghost objects from over-segmentation come from).
+    const double valid_fraction = static_cast<double>(s.valid) / s.pixels;
+    const double shared_fraction = s.boundary > 0 ? static_cast<double>(s.shared) / s.boundary : 0.0;
+    o.confidence = std::clamp(valid_fraction * (1.0 - 0.5 * shared_fraction), 0.0, 1.0);
+    o.mask.width = w;
+    o.mask.height = h;
+    o.mask.data.assign(static_cast<std::size_t>(w) * h, 0);
+    for (int v = s.box.y; v < s.box.y + s.box.height; ++v)
+      for (int u = s.box.x; u < s.box.x + s.box.width; ++u) {
+        const std::size_t i = view.index(u, v);
+        if (labels.data[i] == l) o.mask.data[i] = 255;
+      }
+    objects.push_back(std::move(o));
+  }
+  std::stable_sort(objects.begin(), objects.end(),
+                   [](const DetectedObject& a, const DetectedObject& b) { return a.area_m2 > b.area_m2; });
+  for (std::size_t i = 0; i < objects.size(); ++i) objects[i].id = static_cast<int>(i) + 1;
+  return objects;
+}
+
+LabelImage labels_from_objects(const std::vector<DetectedObject>& objects, int width, int height) {
+  LabelImage out;
+  out.width = width;
+  out.height = height;
+  out.data.assign(static_cast<std::size_t>(width) * height, 0);
+  for (const auto& o : objects) {
+    if (o.mask.width != width || o.mask.height != height) continue;
+    for (std::size_t i = 0; i < out.data.size(); ++i)
+      if (o.mask.data[i]) out.data[i] = o.id;
+    out.count = std::max(out.count, o.id);
+  }
+  return out;
+}
+
+}  // namespace pilegrasp::perception

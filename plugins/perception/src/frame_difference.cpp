@@ -1,0 +1,119 @@
+// Change detection between pick iterations (§4.1, last paragraph): colour and depth difference
+// above noise, opened and area-filtered, plus mask-IoU matching so object ids stay stable.
+#include "cv_views.hpp"
+
+#include <pilegrasp/status.hpp>
+
+#include <opencv2/imgproc.hpp>
+
+#include <algorithm>
+#include <cmath>
+
+namespace pilegrasp::perception {
+
+Mask difference_mask(const RgbdFrame& previous, const RgbdFrame& current, const FrameDifferenceOptions& options) {
+  check_frame(previous);
+  check_frame(current);
+  if (previous.width() != current.width() || previous.height() != current.height())
+    throw InputError("change detection: previous frame is " + std::to_string(previous.width()) + "x" +
+                     std::to_string(previous.height()) + ", current is " + std::to_string(current.width()) + "x" +
+                     std::to_string(current.height()));
+  const int w = current.width(), h = current.height();
+  cv::Mat diff(h, w, CV_8UC1, cv::Scalar(0));
+  const int cthr = static_cast<int>(std::lround(options.color_threshold));
+  const auto dthr = static_cast<float>(options.depth_threshold);
+  const auto dslope = static_cast<float>(options.depth_threshold_per_metre);
+  for (int v = 0; v < h; ++v) {
+    auto* d = diff.ptr<std::uint8_t>(v);
+    for (int u = 0; u < w; ++u) {
+      const std::size_t i = static_cast<std::size_t>(v) * w + u;
+      const std::uint8_t* a = &previous.color[3 * i];
+      const std::uint8_t* b = &current.color[3 * i];
+      const int dc = std::max({std::abs(a[0] - b[0]), std::abs(a[1] - b[1]), std::abs(a[2] - b[2])});
+      bool changed = dc > cthr;
+      if (!changed && options.use_depth) {
+        // Only where both frames measured: drop-outs flicker at edges and are not changes.
+        const float za = previous.depth[i], zb = current.depth[i];
+        if (valid_depth(za) && valid_depth(zb)) changed = std::abs(za - zb) > dthr + dslope * std::min(za, zb);
+      }
+      if (changed) d[u] = 255;
+    }
+  }
+  if (options.open_px > 0) cv::morphologyEx(diff, diff, cv::MORPH_OPEN, detail::disc(options.open_px));
+  if (options.min_region_area_px > 1) {
+    cv::Mat labels, stats, centroids;
+    const int n = cv::connectedComponentsWithStats(diff, labels, stats, centroids, 8, CV_32S);
+    for (int v = 0; v < h; ++v) {
+      const int* l = labels.ptr<int>(v);
+      auto* d = diff.ptr<std::uint8_t>(v);
+      for (int u = 0; u < w; ++u)
+        if (d[u] && stats.at<int>(l[u], cv::CC_STAT_AREA) < options.min_region_area_px) d[u] = 0;
+    }
+    (void)n;
+  }
+  return detail::to_mask(diff);
+}
+
+double mask_iou(const Mask& a, const Mask& b) {
+  if (a.width != b.width || a.height != b.height || a.data.size() != b.data.size()) return 0.0;
+  std::size_t inter = 0, uni = 0;
+  for (std::size_t i = 0; i < a.data.size(); ++i) {
+    const bool x = a.data[i] != 0, y = b.data[i] != 0;
+    inter += x && y;
+    uni += x || y;
+  }
+  return uni ? static_cast<double>(inter) / static_cast<double>(uni) : 0.0;
+}
+
+ChangeReport detect_changes(const RgbdFrame* previous, const std::vector<DetectedObject>& previous_objects,
+                            const RgbdFrame& current, std::vector<DetectedObject>& current_objects,
+                            const FrameDifferenceOptions& options, int& next_id) {
+  ChangeReport report;
+  for (const auto& o : previous_objects) next_id = std::max(next_id, o.id + 1);
+  if (previous == nullptr) {
+    report.changed_region.width = current.width();
+    report.changed_region.height = current.height();
+    report.changed_region.data.assign(current.depth.size(), 255);
+    for (auto& o : current_objects) {
+      o.id = next_id++;
+      o.changed = true;
+      report.changed_ids.push_back(o.id);
+    }
+    return report;
+  }
+  report.changed_region = difference_mask(*previous, current, options);
+
+  // Greedy one-to-one matching by decreasing mask IoU (only pairs at or above the threshold).
+  struct Pair { double iou; std::size_t cur, prev; };
+  std::vector<Pair> pairs;
+  for (std::size_t c = 0; c < current_objects.size(); ++c)
+    for (std::size_t p = 0; p < previous_objects.size(); ++p) {
+      const double iou = mask_iou(current_objects[c].mask, previous_objects[p].mask);
+      if (iou >= options.match_iou) pairs.push_back({iou, c, p});
+    }
+  std::sort(pairs.begin(), pairs.end(), [](const Pair& a, const Pair& b) { return a.iou > b.iou; });
+  std::vector<int> match(current_objects.size(), -1);
+  std::vector<std::uint8_t> prev_taken(previous_objects.size(), 0);
+  for (const auto& pr : pairs) {
+    if (match[pr.cur] >= 0 || prev_taken[pr.prev]) continue;
+    match[pr.cur] = static_cast<int>(pr.prev);
+    prev_taken[pr.prev] = 1;
+  }
+  for (std::size_t c = 0; c < current_objects.size(); ++c) {
+    auto& o = current_objects[c];
+    int overlap = 0;
+    if (o.mask.data.size() == report.changed_region.data.size())
+      for (std::size_t i = 0; i < o.mask.data.size(); ++i) overlap += o.mask.data[i] && report.changed_region.data[i];
+    if (match[c] >= 0) {
+      o.id = previous_objects[static_cast<std::size_t>(match[c])].id;
+      o.changed = overlap >= options.min_overlap_px;
+    } else {
+      o.id = next_id++;
+      o.changed = true;
+    }
+    (o.changed ? report.changed_ids : report.kept_ids).push_back(o.id);
+  }
+  return report;
+}
+
+}  // namespace pilegrasp::perception

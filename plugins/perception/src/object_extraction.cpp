@@ -1,0 +1,125 @@
+// Object extraction: everything that is neither table-coloured nor at table height (§4.1 a).
+#include "cv_views.hpp"
+
+#include <pilegrasp/status.hpp>
+
+#include <opencv2/imgproc.hpp>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+
+namespace pilegrasp::perception {
+
+namespace {
+
+bool hue_in_range(double hue_deg, double lo, double hi) {
+  return lo <= hi ? (hue_deg >= lo && hue_deg <= hi) : (hue_deg >= lo || hue_deg <= hi);
+}
+
+/// 255 where the pixel matches the table colour.
+cv::Mat table_colored(const RgbdFrame& frame, const TableColorModel& model) {
+  cv::Mat hsv;
+  cv::cvtColor(detail::color_view(frame), hsv, cv::COLOR_RGB2HSV_FULL);  // H 0..255 = 0..360 deg
+  // Look-up tables per channel keep the per-pixel cost at three loads.
+  std::array<std::uint8_t, 256> hue_ok{}, sat_ok{}, val_ok{};
+  for (int i = 0; i < 256; ++i) {
+    hue_ok[i] = hue_in_range(i * 360.0 / 256.0, model.hue_min_deg, model.hue_max_deg);
+    sat_ok[i] = i / 255.0 >= model.saturation_min && i / 255.0 <= model.saturation_max;
+    val_ok[i] = i / 255.0 >= model.value_min && i / 255.0 <= model.value_max;
+  }
+  cv::Mat out(hsv.size(), CV_8UC1);
+  for (int v = 0; v < hsv.rows; ++v) {
+    const auto* p = hsv.ptr<cv::Vec3b>(v);
+    auto* o = out.ptr<std::uint8_t>(v);
+    for (int u = 0; u < hsv.cols; ++u) o[u] = (hue_ok[p[u][0]] & sat_ok[p[u][1]] & val_ok[p[u][2]]) ? 255 : 0;
+  }
+  return out;
+}
+
+void remove_small_components(cv::Mat& mask, int min_area) {
+  if (min_area <= 1) return;
+  cv::Mat labels, stats, centroids;
+  const int n = cv::connectedComponentsWithStats(mask, labels, stats, centroids, 8, CV_32S);
+  std::vector<std::uint8_t> keep(static_cast<std::size_t>(n), 0);
+  for (int i = 1; i < n; ++i) keep[i] = stats.at<int>(i, cv::CC_STAT_AREA) >= min_area;
+  for (int v = 0; v < mask.rows; ++v) {
+    const auto* l = labels.ptr<int>(v);
+    auto* m = mask.ptr<std::uint8_t>(v);
+    for (int u = 0; u < mask.cols; ++u)
+      if (m[u] && !keep[l[u]]) m[u] = 0;
+  }
+}
+
+}  // namespace
+
+Mask extract_object_mask(const RgbdFrame& frame, const TableView& view, const ExtractionOptions& options) {
+  const int w = frame.width(), h = frame.height();
+  cv::Mat mask(h, w, CV_8UC1, cv::Scalar(0));
+  const auto lo = static_cast<float>(options.min_height), hi = static_cast<float>(options.max_height);
+  for (int v = 0; v < h; ++v) {
+    auto* m = mask.ptr<std::uint8_t>(v);
+    for (int u = 0; u < w; ++u) {
+      const std::size_t i = view.index(u, v);
+      const float z = view.z[i];  // NaN for invalid depth: every comparison below is false
+      if (z > lo && z <= hi && options.workspace.contains(view.x[i], view.y[i])) m[u] = 255;
+    }
+  }
+  if (options.table_color.enabled) {
+    const cv::Mat table = table_colored(frame, options.table_color);
+    mask.setTo(0, table);
+  }
+  if (options.open_px > 0) cv::morphologyEx(mask, mask, cv::MORPH_OPEN, detail::disc(options.open_px));
+  if (options.close_px > 0) cv::morphologyEx(mask, mask, cv::MORPH_CLOSE, detail::disc(options.close_px));
+  remove_small_components(mask, options.min_area_px);
+  return detail::to_mask(mask);
+}
+
+TableColorModel learn_table_color(const RgbdFrame& empty_table, const Mask& table_mask, double sigmas) {
+  check_frame(empty_table);
+  if (!table_mask.empty() && (table_mask.width != empty_table.width() || table_mask.height != empty_table.height()))
+    throw InputError("learn_table_color: table_mask size differs from the frame");
+  cv::Mat hsv;
+  cv::cvtColor(detail::color_view(empty_table), hsv, cv::COLOR_RGB2HSV_FULL);
+  double cs = 0, sn = 0, s1 = 0, s2 = 0, v1 = 0, v2 = 0;
+  std::size_t n = 0;
+  for (int v = 0; v < hsv.rows; ++v)
+    for (int u = 0; u < hsv.cols; ++u) {
+      if (!table_mask.empty() && !table_mask.at(u, v)) continue;
+      const auto p = hsv.at<cv::Vec3b>(v, u);
+      const double a = p[0] * 2.0 * M_PI / 256.0;
+      cs += std::cos(a); sn += std::sin(a);
+      s1 += p[1] / 255.0; s2 += (p[1] / 255.0) * (p[1] / 255.0);
+      v1 += p[2] / 255.0; v2 += (p[2] / 255.0) * (p[2] / 255.0);
+      ++n;
+    }
+  if (n == 0) throw InputError("learn_table_color: the table mask selects no pixel");
+  const double dn = static_cast<double>(n);
+  const double mean_hue = std::atan2(sn, cs);
+  double hue_var = 0;
+  for (int v = 0; v < hsv.rows; ++v)
+    for (int u = 0; u < hsv.cols; ++u) {
+      if (!table_mask.empty() && !table_mask.at(u, v)) continue;
+      const double a = hsv.at<cv::Vec3b>(v, u)[0] * 2.0 * M_PI / 256.0;
+      const double d = std::remainder(a - mean_hue, 2.0 * M_PI);
+      hue_var += d * d;
+    }
+  const double hue_sd_deg = std::sqrt(hue_var / dn) * 180.0 / M_PI;
+  const double s_mean = s1 / dn, v_mean = v1 / dn;
+  const double s_sd = std::sqrt(std::max(0.0, s2 / dn - s_mean * s_mean));
+  const double v_sd = std::sqrt(std::max(0.0, v2 / dn - v_mean * v_mean));
+  TableColorModel m;
+  m.enabled = true;
+  const double hue_deg = std::fmod(mean_hue * 180.0 / M_PI + 360.0, 360.0);
+  const double half = std::min(180.0, sigmas * hue_sd_deg + 2.0);  // 2 deg: hue quantisation of 8-bit HSV
+  m.hue_min_deg = half >= 180.0 ? 0.0 : std::fmod(hue_deg - half + 360.0, 360.0);
+  m.hue_max_deg = half >= 180.0 ? 360.0 : std::fmod(hue_deg + half, 360.0);
+  constexpr double quantum = 2.0 / 255.0;  // 8-bit HSV rounding
+  m.saturation_min = std::clamp(s_mean - sigmas * s_sd - quantum, 0.0, 1.0);
+  m.saturation_max = std::clamp(s_mean + sigmas * s_sd + quantum, 0.0, 1.0);
+  m.value_min = std::clamp(v_mean - sigmas * v_sd - quantum, 0.0, 1.0);
+  m.value_max = std::clamp(v_mean + sigmas * v_sd + quantum, 0.0, 1.0);
+  return m;
+}
+
+}  // namespace pilegrasp::perception

@@ -1,0 +1,20 @@
+// The two complete segmenters: table removal + watershed, table removal + depth clusters.
+#include <pilegrasp_perception/perception.hpp>
+
+namespace pilegrasp::perception {
+
+std::vector<DetectedObject> segment_table_watershed(const RgbdFrame& frame, const TableWatershedOptions& options) {
+  const TableView view = make_table_view(frame, options.table, options.plane_fit);
+  const Mask mask = extract_object_mask(frame, view, options.extraction);
+  const LabelImage labels = watershed_segments(frame, view, mask, options.watershed);
+  return objects_from_labels(frame, view, labels, options.footprint);
+}
+
+std::vector<DetectedObject> segment_depth_clusters(const RgbdFrame& frame, const DepthClusterOptions& options) {
+  const TableView view = make_table_view(frame, options.table, options.plane_fit);
+  const Mask mask = extract_object_mask(frame, view, options.extraction);
+  const LabelImage labels = depth_clusters(frame, view, mask, options.clusters);
+  return objects_from_labels(frame, view, labels, options.footprint);
+}
+
+}  // namespace pilegrasp::perception
