@@ -197,7 +197,17 @@ double pad_reach(const GripperDescription& gripper) {
 }
 
 GeometryPtr pad_geometry(const Geos& geos, const Polygon2d& footprint) {
-  return geos.polygon(footprint, {}, "finger pad");
+  // Hot path (two pads per hypothesis): our own four finite corners, no input checks.
+  double xy[10];
+  for (std::size_t i = 0; i < 5; ++i) {
+    xy[2 * i] = footprint[i % 4].x();
+    xy[2 * i + 1] = footprint[i % 4].y();
+  }
+  GEOSCoordSequence* seq = GEOSCoordSeq_copyFromBuffer_r(geos.handle(), xy, 5, 0, 0);
+  if (!seq) geos.fail("GEOSCoordSeq_copyFromBuffer");
+  GEOSGeometry* shell = GEOSGeom_createLinearRing_r(geos.handle(), seq);
+  if (!shell) geos.fail("GEOSGeom_createLinearRing");
+  return geos.own(GEOSGeom_createPolygon_r(geos.handle(), shell, nullptr, 0), "GEOSGeom_createPolygon");
 }
 
 namespace {
