@@ -237,3 +237,20 @@ Status DryRunArm::do_stop() { return Status::success(); }
 Result<ArmState> DryRunArm::do_state() { return state_; }
 
 }  // namespace pilegrasp::ur5
+
+namespace pilegrasp::ur5 {
+ParamSchema FixedCell::schema() {
+  return {
+      ParamBuilder("table_to_base").numbers({0.0, -0.5, 0.0, 0.0, 0.0, 0.0}, 6).unit("m, rad")
+          .doc("table frame in the robot base frame: x y z rx ry rz (from the calibration)"),
+      ParamBuilder("bin_position").numbers({}).unit("m").doc("drop point in the table frame (x y z); empty = none"),
+  };
+}
+void FixedCell::do_configure(const Parameters& p) {
+  const auto& t = p.get_doubles("table_to_base");
+  table_to_base_ = Pose{Eigen::Vector3d(t[0], t[1], t[2]), Eigen::Vector3d(t[3], t[4], t[5])}.isometry();
+  const auto& b = p.get_doubles("bin_position");
+  if (b.size() == 3) bin_ = Eigen::Vector3d(b[0], b[1], b[2]);
+  else if (!b.empty()) throw ConfigError("", "ur5_cell: bin_position needs 3 values (x y z), got " + std::to_string(b.size()));
+}
+}  // namespace pilegrasp::ur5

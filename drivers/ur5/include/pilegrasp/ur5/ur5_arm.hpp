@@ -79,3 +79,18 @@ class DryRunArm : public Arm {
 };
 
 }  // namespace pilegrasp::ur5
+
+namespace pilegrasp::ur5 {
+/// A real cell: fixed transforms from the camera-to-robot calibration (docs/hardware.md).
+class FixedCell final : public Cell {
+ public:
+  static ParamSchema schema();
+  [[nodiscard]] Eigen::Isometry3d table_to_base() const override { return table_to_base_; }
+  [[nodiscard]] std::optional<Eigen::Vector3d> bin_position() const override { return bin_; }
+ protected:
+  void do_configure(const Parameters& p) override;
+ private:
+  Eigen::Isometry3d table_to_base_ = Eigen::Isometry3d::Identity();
+  std::optional<Eigen::Vector3d> bin_;
+};
+}  // namespace pilegrasp::ur5
