@@ -3,6 +3,7 @@
 #include <benchmark/benchmark.h>
 #include <pilegrasp/sim/sim_devices.hpp>
 
+#include <algorithm>
 #include <cmath>
 
 namespace {
@@ -69,29 +70,51 @@ void BM_ScriptedPick(benchmark::State& state) {
       state.ResumeTiming();
       continue;
     }
-    int best = gt->objects_in_workspace.front();
-    for (int id : gt->objects_in_workspace)
-      if (cell->object_pose(id).position.z() > cell->object_pose(best).position.z()) best = id;
-    const Pose o = cell->object_pose(best);
+    // Oracle: the object with the highest visible top, pinched across the narrow side of its
+    // visible footprint at half its height.
+    RenderSettings rs;
+    rs.camera_to_table.linear() = Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX()).toRotationMatrix();
+    rs.camera_to_table.translation() = Eigen::Vector3d(0, 0, 0.7);
+    RenderBuffers clean;
+    cell->render(rs, clean);
+    const int n = cell->object_count();
+    std::vector<Eigen::Vector2d> lo(n, Eigen::Vector2d::Constant(1e9)), hi(n, Eigen::Vector2d::Constant(-1e9));
+    std::vector<double> top(n, 0);
+    for (int v = 0; v < 480; ++v)
+      for (int u = 0; u < 640; ++u) {
+        const std::size_t i = static_cast<std::size_t>(v) * 640 + u;
+        const int id = clean.object_id[i];
+        if (id < 0) continue;
+        const double z = clean.depth[i];
+        const Eigen::Vector2d q((u - 319.5) / 525 * z, -(v - 239.5) / 525 * z);
+        lo[id] = lo[id].cwiseMin(q);
+        hi[id] = hi[id].cwiseMax(q);
+        top[id] = std::max(top[id], 0.7 - z);
+      }
+    int best = static_cast<int>(std::max_element(top.begin(), top.end()) - top.begin());
+    const Eigen::Vector2d c = (lo[best] + hi[best]) / 2, extent = hi[best] - lo[best];
     const double t0 = cell->sim_time();
-    const Eigen::Vector3d above(o.position.x(), o.position.y(), 0.15);
-    const double yaw = 0.0;
+    const Eigen::Vector3d above(c.x(), c.y(), 0.15);
+    const double yaw = extent.x() < extent.y() ? 0.0 : M_PI / 2;
+    const double grasp_z = std::max(0.5 * top[best], top[best] - 0.03);
     (void)cell->gripper_move(0.085, 0.1, 40);
-    (void)cell->move_tool(top_down(above, yaw), 0.5, 1.5);
-    (void)cell->move_tool(top_down({above.x(), above.y(), std::max(0.01, o.position.z())}, yaw), 0.25, 1.0);
-    (void)cell->gripper_move(0.0, 0.1, 40);
     (void)cell->move_tool(top_down(above, yaw), 0.25, 1.0);
+    (void)cell->move_tool(top_down({above.x(), above.y(), grasp_z}, yaw), 0.125, 1.0);
+    (void)cell->gripper_move(0.0, 0.1, static_cast<double>(state.range(0)));
+    (void)cell->move_tool(top_down(above, yaw), 0.125, 1.0);
     lifted += static_cast<int>(cell->ground_truth()->lifted_last_attempt.size() == 1);
-    (void)cell->move_tool(top_down(*cell->bin_position(), 0.0), 0.5, 1.5);
+    (void)cell->move_tool(top_down(*cell->bin_position(), 0.0), 0.25, 1.0);
     (void)cell->gripper_move(0.085, 0.1, 40);
     cell->step(0.3);
     sim_s += cell->sim_time() - t0;
     ++attempts;
   }
   state.counters["single_lifts"] = lifted;
+  state.counters["physics_steps"] = static_cast<double>(cell->step_count());
+  state.counters["skipped_steps"] = static_cast<double>(cell->skipped_step_count());
   state.counters["sim_s_per_attempt"] = benchmark::Counter(sim_s, benchmark::Counter::kAvgIterations);
 }
-BENCHMARK(BM_ScriptedPick)->Unit(benchmark::kMillisecond)->Iterations(12);
+BENCHMARK(BM_ScriptedPick)->Arg(40)->Arg(200)->Unit(benchmark::kMillisecond)->Iterations(12);
 
 }  // namespace
 

@@ -83,6 +83,7 @@ ParamSchema SimCell::schema() {
       ParamBuilder("protective_stop_force").number(d.protective_stop_force).range(0, 1e4).unit("N").doc("contact force along the approach that stops the arm; 0 = off"),
       ParamBuilder("max_tool_speed").number(d.max_tool_speed).range(0.01, 3).unit("m/s").doc("tool speed cap"),
       ParamBuilder("max_tool_acceleration").number(d.max_tool_acceleration).range(0.05, 20).unit("m/s^2").doc("tool acceleration cap"),
+      ParamBuilder("fast_transit").boolean(d.fast_transit).doc("skip physics while the open hand travels clear of a resting pile"),
       ParamBuilder("real_time_factor").number(d.real_time_factor).range(0, 10).unit("1").doc("0 = as fast as possible, 1 = wall-clock pace"),
   };
 }
@@ -120,6 +121,7 @@ void SimCell::do_configure(const Parameters& p) {
   s.max_tool_speed = p.get_double("max_tool_speed");
   s.max_tool_acceleration = p.get_double("max_tool_acceleration");
   s.real_time_factor = p.get_double("real_time_factor");
+  s.fast_transit = p.get_bool("fast_transit");
   const double half = s.workspace_size / 2;
   if (std::abs(s.bin_centre.x()) < half + s.bin_size / 2 && std::abs(s.bin_centre.y()) < half + s.bin_size / 2)
     throw ConfigError("", "sim_mujoco: bin_centre puts the bin inside the workspace");
@@ -257,7 +259,7 @@ void SimCell::physics_step() {
   if (w.steps % 10 != 0) return;
   // Objects that fall into the bin leave the scene: parked far away, without contacts.
   const double half = settings_.bin_size / 2;
-  const bool open = w.pad_target[0] == 0.0;
+  const bool open = !w.grasp_active;  // released (any opening), not carried
   for (std::size_t i = 0; i < w.objects.size(); ++i) {
     if (w.in_bin[i] || !open) continue;
     const mjtNum* p = d->xpos + 3 * w.object_body[i];
@@ -275,6 +277,30 @@ void SimCell::physics_step() {
       d->xfrc_applied[6 * b + 2] = m->body_mass[b] * -m->opt.gravity[2];  // float there
     }
   }
+}
+
+bool SimCell::can_skip_physics() const {
+  // The pile is at rest, nothing is held, and the hand is clear of every object: stepping would
+  // only move the hand along its path, so the hand is placed kinematically instead.
+  const SimWorld& w = *world_;
+  if (!settings_.fast_transit || w.grasp_active) return false;
+  const mjModel* m = w.m;
+  const mjData* d = w.d;
+  for (std::size_t i = 0; i < w.objects.size(); ++i) {
+    if (w.in_bin[i]) continue;
+    const mjtNum* v = d->qvel + w.object_dof[i];
+    if (v[0] * v[0] + v[1] * v[1] + v[2] * v[2] > 1e-4 || v[3] * v[3] + v[4] * v[4] + v[5] * v[5] > 0.04) return false;
+  }
+  for (int h : w.hand_geoms) {
+    const Eigen::Vector3d ph(d->geom_xpos[3 * h], d->geom_xpos[3 * h + 1], d->geom_xpos[3 * h + 2]);
+    for (int g = 0; g < m->ngeom; ++g) {
+      const int id = w.look[static_cast<std::size_t>(g)].object_id;
+      if (id < 0 || w.in_bin[static_cast<std::size_t>(id)]) continue;
+      const Eigen::Vector3d pg(d->geom_xpos[3 * g], d->geom_xpos[3 * g + 1], d->geom_xpos[3 * g + 2]);
+      if ((ph - pg).norm() < m->geom_rbound[h] + m->geom_rbound[g] + 0.03) return false;
+    }
+  }
+  return true;
 }
 
 void SimCell::step(double seconds) {
@@ -341,6 +367,7 @@ Pose SimCell::object_pose(int id) const {
 bool SimCell::object_in_bin(int id) const { return world_->in_bin.at(static_cast<std::size_t>(id)) != 0; }
 double SimCell::sim_time() const { return world_->d->time; }
 std::uint64_t SimCell::step_count() const { return world_->steps; }
+std::uint64_t SimCell::skipped_step_count() const { return world_->skipped_steps; }
 
 Eigen::Isometry3d SimCell::table_to_base() const {
   Eigen::Isometry3d base_in_table = Eigen::Isometry3d::Identity();
@@ -411,6 +438,7 @@ Status SimCell::move_tool(const Pose& requested, double speed, double accelerati
   const double dt = w.m->opt.timestep;
   const int n = std::max(1, static_cast<int>(std::ceil(profile.t_total / dt)));
   const auto start = std::chrono::steady_clock::now();
+  bool skipping = false;
   for (int i = 1; i <= n + static_cast<int>(0.08 / dt); ++i) {
     const double s = length > 0 ? std::min(1.0, profile.at(i * dt) / length) : 1.0;
     const Eigen::Quaterniond q = q0.slerp(s, q1);
@@ -420,12 +448,28 @@ Status SimCell::move_tool(const Pose& requested, double speed, double accelerati
     d->mocap_quat[4 * w.mocap_id + 1] = q.x();
     d->mocap_quat[4 * w.mocap_id + 2] = q.y();
     d->mocap_quat[4 * w.mocap_id + 3] = q.z();
-    physics_step();
+    if (i % 10 == 1) skipping = can_skip_physics();
+    if (skipping) {
+      // Kinematic transit: the welded hand sits on its target (weld relpose is identity).
+      mjtNum* hq = d->qpos + w.m->jnt_qposadr[w.m->body_jntadr[w.hand_body]];
+      for (int k = 0; k < 3; ++k) hq[k] = p[k];
+      hq[3] = q.w();
+      hq[4] = q.x();
+      hq[5] = q.y();
+      hq[6] = q.z();
+      mjtNum* hv = d->qvel + w.m->jnt_dofadr[w.m->body_jntadr[w.hand_body]];
+      for (int k = 0; k < 6; ++k) hv[k] = 0;
+      d->time += dt;
+      ++w.skipped_steps;
+      if (i % 10 == 0) mj_kinematics(w.m, d);
+    } else {
+      physics_step();
+    }
     if (settings_.real_time_factor > 0 && i % 25 == 0) {
       const auto due = start + std::chrono::duration<double>(i * dt / settings_.real_time_factor);
       std::this_thread::sleep_until(std::chrono::time_point_cast<std::chrono::steady_clock::duration>(due));
     }
-    if (settings_.protective_stop_force > 0 && i % 5 == 0) {
+    if (settings_.protective_stop_force > 0 && i % 5 == 0 && !skipping) {
       // Contact force on the hand along its approach axis (pushing into the pile or the table);
       // the squeeze itself is across that axis and does not count.
       const Vec3 approach(d->xmat[9 * w.hand_body + 2], d->xmat[9 * w.hand_body + 5], d->xmat[9 * w.hand_body + 8]);

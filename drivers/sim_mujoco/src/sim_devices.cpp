@@ -32,7 +32,7 @@ ParamSchema SimKinect::schema() {
       ParamBuilder("edge_dropout").number(0.3).range(0, 1).unit("1").doc("probability a depth-edge pixel is invalid"),
       ParamBuilder("max_incidence_deg").number(80.0).range(1, 90).unit("deg").doc("grazing angle beyond which depth is invalid"),
       ParamBuilder("colour_noise").number(2.0).range(0, 50).unit("1").doc("RGB noise sigma, grey levels"),
-      ParamBuilder("draw_gripper").boolean(true).doc("the hand is visible when it is in view"),
+      ParamBuilder("draw_gripper").boolean(false).doc("draw the hand when it is in view (then park it outside the view before grabbing)"),
       ParamBuilder("threads").integer(1).range(1, 8).doc("render threads"),
       ParamBuilder("fakenect_dir").word("").doc("if set, every frame is also written there as a libfreenect fakenect dump"),
   };

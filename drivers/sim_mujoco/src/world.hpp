@@ -47,6 +47,7 @@ struct SimWorld {
   std::string arm_mode = "running";
   bool arm_fault = false;
   std::uint64_t steps = 0;
+  std::uint64_t skipped_steps = 0;
 
   SimWorld() = default;
   SimWorld(const SimWorld&) = delete;

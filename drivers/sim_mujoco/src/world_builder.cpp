@@ -73,7 +73,7 @@ std::string build_world_xml(const CellSettings& s, const GripperDescription& g, 
   x << "<mujoco model=\"pilegrasp_cell\">\n"
     << "  <compiler autolimits=\"true\" angle=\"radian\"/>\n"
     // Elliptic cones: slip at 2 mu F = m g within ~2 % (notes); pyramidal is far off.
-    << "  <option timestep=\"" << Num{s.timestep} << "\" cone=\"elliptic\" impratio=\"10\" noslip_iterations=\"0\"/>\n"
+    << "  <option timestep=\"" << Num{s.timestep} << "\" cone=\"elliptic\" impratio=\"10\" noslip_iterations=\"0\" iterations=\"30\" tolerance=\"1e-6\"/>\n"
     << "  <size nstack=\"1000000\" njmax=\"3000\" nconmax=\"800\"/>\n"
     << "  <default>\n"
     << "    <default class=\"obj\"><geom condim=\"4\" solref=\"0.005 1\" group=\"1\"/></default>\n"

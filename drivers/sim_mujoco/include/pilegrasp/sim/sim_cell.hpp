@@ -45,6 +45,7 @@ struct CellSettings {
   double max_tool_speed = 1.0;       ///< m/s (UR5 tool speed limit)
   double max_tool_acceleration = 3.0;
   double real_time_factor = 0.0;     ///< 0 = as fast as possible; 1 = wall-clock pace
+  bool fast_transit = true;          ///< place the hand kinematically while it travels clear of a resting pile
   Ur5Limits ur5_limits;
 };
 
@@ -71,7 +72,7 @@ struct ArmSnapshot {
 struct RenderSettings {
   CameraIntrinsics intrinsics{640, 480, 525.0, 525.0, 319.5, 239.5};
   Eigen::Isometry3d camera_to_table = Eigen::Isometry3d::Identity();  ///< OpenCV camera axes
-  bool draw_gripper = true;
+  bool draw_gripper = false;
   Eigen::Vector3d light_direction{0.3, 0.2, 1.0};  ///< towards the light, table frame
   int threads = 1;
 };
@@ -93,7 +94,7 @@ class SimCell final : public Cell {
   [[nodiscard]] std::optional<GroundTruth> ground_truth() const override;
   [[nodiscard]] bool reachable(const Pose& tool_in_table) const override;
   /// Drop point above the bin, table frame.
-  [[nodiscard]] std::optional<Eigen::Vector3d> bin_position() const;
+  [[nodiscard]] std::optional<Eigen::Vector3d> bin_position() const override;
 
   // Scene control (tests, benchmarks).
   [[nodiscard]] const CellSettings& settings() const { return settings_; }
@@ -110,6 +111,8 @@ class SimCell final : public Cell {
   [[nodiscard]] bool object_in_bin(int id) const;
   [[nodiscard]] double sim_time() const;
   [[nodiscard]] std::uint64_t step_count() const;
+  /// Steps of kinematic transit (physics skipped, see CellSettings::fast_transit).
+  [[nodiscard]] std::uint64_t skipped_step_count() const;
   [[nodiscard]] double last_settle_time() const { return last_settle_time_; }
   /// Advance the physics (gripper control runs every step).
   void step(double seconds);
@@ -135,6 +138,7 @@ class SimCell final : public Cell {
   void physics_step();
   void settle(double max_seconds, double min_seconds);
   [[nodiscard]] std::vector<int> held_objects() const;
+  [[nodiscard]] bool can_skip_physics() const;
   [[nodiscard]] Eigen::Isometry3d flange_in_base(const Pose& tool_in_table) const;
 
   CellSettings settings_;
