@@ -13,28 +13,22 @@ LabelImage depth_clusters(const RgbdFrame& frame, const TableView& view, const M
   out.width = w;
   out.height = h;
   out.data.assign(static_cast<std::size_t>(w) * h, 0);
-  const auto& k = frame.intrinsics;
   const std::size_t n = static_cast<std::size_t>(w) * h;
   std::vector<std::int32_t> parent(n, -1);  // -1: not a point of the mask
   auto root = [&](std::int32_t x) {
     while (parent[x] != x) x = parent[x] = parent[parent[x]];
     return x;
   };
-  // Camera-frame points of the mask pixels with valid depth; pixels without depth never join.
-  std::vector<Eigen::Vector3f> pts(n);
-  for (int v = 0; v < h; ++v)
-    for (int u = 0; u < w; ++u) {
-      const std::size_t i = view.index(u, v);
-      const float z = frame.depth[i];
-      if (!object_mask.data[i] || !valid_depth(z)) continue;
-      pts[i] = Eigen::Vector3f(static_cast<float>((u - k.cx) / k.fx) * z, static_cast<float>((v - k.cy) / k.fy) * z, z);
-      parent[i] = static_cast<std::int32_t>(i);
-    }
+  // Mask pixels with valid depth are points (table frame: distances are the same as in the
+  // camera frame); pixels without depth never join.
+  for (std::size_t i = 0; i < n; ++i)
+    if (object_mask.data[i] && valid_depth(frame.depth[i])) parent[i] = static_cast<std::int32_t>(i);
   const auto tol = static_cast<float>(options.tolerance), tol_slope = static_cast<float>(options.tolerance_per_metre);
   auto link = [&](std::size_t a, std::size_t b) {
     if (parent[b] < 0) return;
-    const float t = tol + tol_slope * pts[a].z();
-    if ((pts[a] - pts[b]).squaredNorm() > t * t) return;
+    const float t = tol + tol_slope * frame.depth[a];
+    const float dx = view.x[a] - view.x[b], dy = view.y[a] - view.y[b], dz = view.z[a] - view.z[b];
+    if (dx * dx + dy * dy + dz * dz > t * t) return;
     const auto ra = root(static_cast<std::int32_t>(a)), rb = root(static_cast<std::int32_t>(b));
     if (ra != rb) parent[std::max(ra, rb)] = std::min(ra, rb);
   };

@@ -65,6 +65,41 @@ double mask_iou(const Mask& a, const Mask& b) {
   return uni ? static_cast<double>(inter) / static_cast<double>(uni) : 0.0;
 }
 
+namespace {
+
+/// Bounding box of a mask's set pixels; IoU and overlap loops only visit boxes.
+struct MaskBox {
+  int u0 = 0, v0 = 0, u1 = -1, v1 = -1;  // inclusive; empty when u1 < u0
+  std::size_t count = 0;
+};
+
+MaskBox mask_box(const Mask& m) {
+  MaskBox b;
+  b.u0 = m.width; b.v0 = m.height;
+  for (int v = 0; v < m.height; ++v)
+    for (int u = 0; u < m.width; ++u)
+      if (m.data[static_cast<std::size_t>(v) * m.width + u]) {
+        b.u0 = std::min(b.u0, u); b.u1 = std::max(b.u1, u);
+        b.v0 = std::min(b.v0, v); b.v1 = std::max(b.v1, v);
+        ++b.count;
+      }
+  return b;
+}
+
+std::size_t intersection(const Mask& a, const MaskBox& ba, const Mask& b, const MaskBox& bb) {
+  const int u0 = std::max(ba.u0, bb.u0), u1 = std::min(ba.u1, bb.u1);
+  const int v0 = std::max(ba.v0, bb.v0), v1 = std::min(ba.v1, bb.v1);
+  std::size_t n = 0;
+  for (int v = v0; v <= v1; ++v)
+    for (int u = u0; u <= u1; ++u) {
+      const std::size_t i = static_cast<std::size_t>(v) * a.width + u;
+      n += a.data[i] && b.data[i];
+    }
+  return n;
+}
+
+}  // namespace
+
 ChangeReport detect_changes(const RgbdFrame* previous, const std::vector<DetectedObject>& previous_objects,
                             const RgbdFrame& current, std::vector<DetectedObject>& current_objects,
                             const FrameDifferenceOptions& options, int& next_id) {
@@ -86,9 +121,18 @@ ChangeReport detect_changes(const RgbdFrame* previous, const std::vector<Detecte
   // Greedy one-to-one matching by decreasing mask IoU (only pairs at or above the threshold).
   struct Pair { double iou; std::size_t cur, prev; };
   std::vector<Pair> pairs;
+  const auto same_size = [&](const Mask& m) { return m.width == current.width() && m.height == current.height() &&
+                                                     m.data.size() == current.depth.size(); };
+  std::vector<MaskBox> cur_box(current_objects.size()), prev_box(previous_objects.size());
+  for (std::size_t c = 0; c < current_objects.size(); ++c)
+    if (same_size(current_objects[c].mask)) cur_box[c] = mask_box(current_objects[c].mask);
+  for (std::size_t p = 0; p < previous_objects.size(); ++p)
+    if (same_size(previous_objects[p].mask)) prev_box[p] = mask_box(previous_objects[p].mask);
   for (std::size_t c = 0; c < current_objects.size(); ++c)
     for (std::size_t p = 0; p < previous_objects.size(); ++p) {
-      const double iou = mask_iou(current_objects[c].mask, previous_objects[p].mask);
+      if (cur_box[c].count == 0 || prev_box[p].count == 0) continue;
+      const auto inter = static_cast<double>(intersection(current_objects[c].mask, cur_box[c], previous_objects[p].mask, prev_box[p]));
+      const double iou = inter / (static_cast<double>(cur_box[c].count + prev_box[p].count) - inter);
       if (iou >= options.match_iou) pairs.push_back({iou, c, p});
     }
   std::sort(pairs.begin(), pairs.end(), [](const Pair& a, const Pair& b) { return a.iou > b.iou; });
@@ -101,9 +145,8 @@ ChangeReport detect_changes(const RgbdFrame* previous, const std::vector<Detecte
   }
   for (std::size_t c = 0; c < current_objects.size(); ++c) {
     auto& o = current_objects[c];
-    int overlap = 0;
-    if (o.mask.data.size() == report.changed_region.data.size())
-      for (std::size_t i = 0; i < o.mask.data.size(); ++i) overlap += o.mask.data[i] && report.changed_region.data[i];
+    const int overlap = cur_box[c].count
+        ? static_cast<int>(intersection(o.mask, cur_box[c], report.changed_region, cur_box[c])) : 0;
     if (match[c] >= 0) {
       o.id = previous_objects[static_cast<std::size_t>(match[c])].id;
       o.changed = overlap >= options.min_overlap_px;

@@ -1,5 +1,6 @@
 // Object extraction: everything that is neither table-coloured nor at table height (§4.1 a).
 #include "cv_views.hpp"
+#include "label_utils.hpp"
 
 #include <pilegrasp/status.hpp>
 
@@ -69,9 +70,15 @@ Mask extract_object_mask(const RgbdFrame& frame, const TableView& view, const Ex
     const cv::Mat table = table_colored(frame, options.table_color);
     mask.setTo(0, table);
   }
-  if (options.open_px > 0) cv::morphologyEx(mask, mask, cv::MORPH_OPEN, detail::disc(options.open_px));
-  if (options.close_px > 0) cv::morphologyEx(mask, mask, cv::MORPH_CLOSE, detail::disc(options.close_px));
-  remove_small_components(mask, options.min_area_px);
+  // Morphology and the area filter only on the part of the frame that has candidates.
+  const int margin = 2 * std::max(options.open_px, options.close_px) + 2;
+  const cv::Rect roi = detail::nonzero_bounds(mask, margin);
+  if (!roi.empty()) {
+    cv::Mat part = mask(roi);
+    if (options.open_px > 0) cv::morphologyEx(part, part, cv::MORPH_OPEN, detail::disc(options.open_px));
+    if (options.close_px > 0) cv::morphologyEx(part, part, cv::MORPH_CLOSE, detail::disc(options.close_px));
+    remove_small_components(part, options.min_area_px);
+  }
   return detail::to_mask(mask);
 }
 

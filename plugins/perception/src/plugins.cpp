@@ -106,6 +106,11 @@ class TableWatershed final : public pilegrasp::Segmenter {
         ParamBuilder("depth_edge_threshold").number(0.01).range(0, 1).unit("m")
             .doc("height step between neighbouring pixels that separates objects (0 = no depth edges)"),
         ParamBuilder("depth_gain").number(1000).range(0, 1e5).unit("1/m").doc("grey levels per metre of height in the flooded image"),
+        ParamBuilder("merge_edgeless_fraction").number(0.3).range(0, 1).unit("1")
+            .doc("neighbouring segments whose common border is less than this fraction colour/depth edge are merged "
+                 "(0 keeps every distance-transform split: more over-segmentation)"),
+        ParamBuilder("wall_slope_deg").number(60).range(0, 90).unit("deg")
+            .doc("surfaces steeper than this are side walls and join the object they hang from (90 disables)"),
         ParamBuilder("min_segment_area_px").integer(150).range(1, 1000000).unit("px")
             .doc("smaller watershed segments merge into their longest-border neighbour"),
     });
@@ -120,6 +125,8 @@ class TableWatershed final : public pilegrasp::Segmenter {
     w.depth_edge_threshold = p.get_double("depth_edge_threshold");
     w.depth_gain = p.get_double("depth_gain");
     w.min_segment_area_px = static_cast<int>(p.get_int("min_segment_area_px"));
+    w.merge_edgeless_fraction = p.get_double("merge_edgeless_fraction");
+    w.wall_slope_deg = p.get_double("wall_slope_deg");
   }
   std::vector<pilegrasp::DetectedObject> do_segment(const pilegrasp::RgbdFrame& frame) override {
     return pp::segment_table_watershed(frame, options_);

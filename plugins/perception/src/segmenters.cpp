@@ -4,14 +4,16 @@
 namespace pilegrasp::perception {
 
 std::vector<DetectedObject> segment_table_watershed(const RgbdFrame& frame, const TableWatershedOptions& options) {
-  const TableView view = make_table_view(frame, options.table, options.plane_fit);
+  thread_local TableView view;  // scratch buffers reused between frames
+  fill_table_view(frame, options.table, options.plane_fit, view);
   const Mask mask = extract_object_mask(frame, view, options.extraction);
   const LabelImage labels = watershed_segments(frame, view, mask, options.watershed);
   return objects_from_labels(frame, view, labels, options.footprint);
 }
 
 std::vector<DetectedObject> segment_depth_clusters(const RgbdFrame& frame, const DepthClusterOptions& options) {
-  const TableView view = make_table_view(frame, options.table, options.plane_fit);
+  thread_local TableView view;  // scratch buffers reused between frames
+  fill_table_view(frame, options.table, options.plane_fit, view);
   const Mask mask = extract_object_mask(frame, view, options.extraction);
   const LabelImage labels = depth_clusters(frame, view, mask, options.clusters);
   return objects_from_labels(frame, view, labels, options.footprint);

@@ -106,10 +106,16 @@ Eigen::Matrix4d table_frame_from_plane(const TablePlane& plane) {
 }
 
 TableView make_table_view(const RgbdFrame& frame, TableSource source, const PlaneFitOptions& fit) {
-  check_frame(frame);
   TableView view;
+  fill_table_view(frame, source, fit, view);
+  return view;
+}
+
+void fill_table_view(const RgbdFrame& frame, TableSource source, const PlaneFitOptions& fit, TableView& view) {
+  check_frame(frame);
   view.width = frame.width();
   view.height = frame.height();
+  view.fitted = false;
   if (source == TableSource::Frame && !frame.has_camera_to_table)
     throw InputError("frame.camera_to_table: the segmenter is set to table: frame but the frame has no "
                      "camera-to-table transform (give camera_to_table in the camera file or use table: fit)");
@@ -119,36 +125,44 @@ TableView make_table_view(const RgbdFrame& frame, TableSource source, const Plan
   } else {
     view.camera_to_table = frame.camera_to_table;
   }
-  const Eigen::Matrix3f r = view.camera_to_table.topLeftCorner<3, 3>().cast<float>();
-  const Eigen::Vector3f t = view.camera_to_table.topRightCorner<3, 1>().cast<float>();
-  view.normal_camera = view.camera_to_table.block<1, 3>(2, 0).transpose().normalized();
+  const Eigen::Matrix3d r = view.camera_to_table.topLeftCorner<3, 3>();
+  const Eigen::Vector3d t = view.camera_to_table.topRightCorner<3, 1>();
+  view.normal_camera = r.row(2).transpose().normalized();
   const auto& k = frame.intrinsics;
   const std::size_t n = static_cast<std::size_t>(k.width) * k.height;
+  // resize() keeps the buffers of a reused view: no page faults on every frame.
+  view.x.resize(n);
+  view.y.resize(n);
+  view.z.resize(n);
+  view.pixel_area.resize(n);
+  // p_table = d * (r.col(0) rx_u + r.col(1) ry_v + r.col(2)) + t: split into per-column and
+  // per-row terms so a pixel costs three multiply-adds.
+  std::vector<Eigen::Vector3f> col_term(static_cast<std::size_t>(k.width)), row_term(static_cast<std::size_t>(k.height));
+  for (int u = 0; u < k.width; ++u) col_term[u] = (r.col(0) * ((u - k.cx) / k.fx)).cast<float>();
+  for (int v = 0; v < k.height; ++v) row_term[v] = (r.col(1) * ((v - k.cy) / k.fy) + r.col(2)).cast<float>();
+  const Eigen::Vector3f tf = t.cast<float>();
+  // Pixel area on the plane parallel to the table through the point: z^2 / (fx fy |n.ray|),
+  // with n.ray the z component of the rotated ray.
+  const auto inv_fxfy = static_cast<float>(1.0 / (k.fx * k.fy));
   constexpr float nan = std::numeric_limits<float>::quiet_NaN();
-  view.x.assign(n, nan);
-  view.y.assign(n, nan);
-  view.z.assign(n, nan);
-  view.pixel_area.assign(n, nan);
-  const float ifx = static_cast<float>(1.0 / k.fx), ify = static_cast<float>(1.0 / k.fy);
-  const float inv_fxfy = ifx * ify;
-  const Eigen::Vector3f nc = view.normal_camera.cast<float>();
   for (int v = 0; v < k.height; ++v) {
-    const float ry = (static_cast<float>(v) - static_cast<float>(k.cy)) * ify;
+    const Eigen::Vector3f rv = row_term[v];
+    const std::size_t row = static_cast<std::size_t>(v) * k.width;
+    const float* depth = frame.depth.data() + row;
+    float* xs = view.x.data() + row;
+    float* ys = view.y.data() + row;
+    float* zs = view.z.data() + row;
+    float* as = view.pixel_area.data() + row;
     for (int u = 0; u < k.width; ++u) {
-      const std::size_t i = view.index(u, v);
-      const float d = frame.depth[i];
-      if (!valid_depth(d)) continue;
-      const Eigen::Vector3f ray((static_cast<float>(u) - static_cast<float>(k.cx)) * ifx, ry, 1.0f);
-      const Eigen::Vector3f p = r * (ray * d) + t;
-      view.x[i] = p.x();
-      view.y[i] = p.y();
-      view.z[i] = p.z();
-      // Area of the pixel on the plane parallel to the table through the point: z^2/(fx fy |n.r|).
-      const float cosine = std::max(std::abs(nc.dot(ray)), 1e-3f);
-      view.pixel_area[i] = d * d * inv_fxfy / cosine;
+      const float d = depth[u];
+      if (!valid_depth(d)) { xs[u] = ys[u] = zs[u] = as[u] = nan; continue; }
+      const Eigen::Vector3f ray = col_term[u] + rv;
+      xs[u] = d * ray.x() + tf.x();
+      ys[u] = d * ray.y() + tf.y();
+      zs[u] = d * ray.z() + tf.z();
+      as[u] = d * d * inv_fxfy / std::max(std::abs(ray.z()), 1e-3f);
     }
   }
-  return view;
 }
 
 }  // namespace pilegrasp::perception

@@ -63,6 +63,8 @@ struct TableView {
 /// Checks the frame's buffers against its intrinsics; throws InputError naming the field.
 void check_frame(const RgbdFrame& frame);
 TableView make_table_view(const RgbdFrame& frame, TableSource source, const PlaneFitOptions& fit);
+/// The same into an existing view, reusing its buffers (the segmenters keep one per thread).
+void fill_table_view(const RgbdFrame& frame, TableSource source, const PlaneFitOptions& fit, TableView& view);
 
 // ---------------------------------------------------------------------------------------------
 // Object extraction (paper §4.1 a)
