@@ -66,7 +66,12 @@ json object_json(const DetectedObject& o) {
           {"confidence", o.confidence}};
 }
 
+/// Without camera_to_table in the input the segmenter fitted the table frame itself, and the
+/// Segmenter interface does not hand that transform back: no pixel can be computed then.
+bool can_project(const RgbdFrame& frame) { return frame.has_camera_to_table; }
+
 json pixel_json(const RgbdFrame& frame, const Eigen::Vector3d& p) {
+  if (!can_project(frame)) return {nullptr, nullptr};
   const Eigen::Vector2d px = project(frame, p);
   return {number_or_null(px.x()), number_or_null(px.y())};
 }
@@ -151,9 +156,8 @@ void write_plan_overlay(const fs::path& path, const PlanResult& r, const RgbdFra
       for (const auto& p : h) contours.back().emplace_back(p.x(), p.y());
     }
     cv::polylines(img, contours, true, cv::Scalar(255, 255, 0), 1, cv::LINE_AA);
-    const Eigen::Vector2d c = project(frame, o.centroid_m);
-    if (c.allFinite())
-      cv::putText(img, std::to_string(o.id), cv::Point2d(c.x(), c.y()), cv::FONT_HERSHEY_SIMPLEX, 0.4, cv::Scalar(255, 255, 255), 1);
+    if (!o.contour_px.empty())
+      cv::putText(img, std::to_string(o.id), cv::Point(o.contour_px[0].x(), o.contour_px[0].y()), cv::FONT_HERSHEY_SIMPLEX, 0.4, cv::Scalar(255, 255, 255), 1);
   }
 
   double lo = INFINITY, hi = -INFINITY;
@@ -174,6 +178,7 @@ void write_plan_overlay(const fs::path& path, const PlanResult& r, const RgbdFra
     return cv::Scalar(c[0], c[1], c[2]);
   };
   auto segment = [&](const GraspHypothesis& h, const cv::Scalar& colour, int thickness) {
+    if (!can_project(frame)) return;
     const Eigen::Vector2d a = project(frame, h.contacts[0].position), b = project(frame, h.contacts[1].position);
     if (a.allFinite() && b.allFinite())
       cv::line(img, cv::Point2d(a.x(), a.y()), cv::Point2d(b.x(), b.y()), colour, thickness, cv::LINE_AA);
@@ -191,6 +196,7 @@ void write_plan_overlay(const fs::path& path, const PlanResult& r, const RgbdFra
     segment(r.chosen->grasp, has_values && std::isfinite(r.chosen->index.value) ? colour_of(r.chosen->index.value)
                                                                                  : cv::Scalar(0, 0, 255), 2);
     for (const auto& c : r.chosen->grasp.contacts) {
+      if (!can_project(frame)) break;
       const Eigen::Vector2d p = project(frame, c.position);
       if (p.allFinite()) cv::circle(img, cv::Point2d(p.x(), p.y()), 4, cv::Scalar(255, 255, 255), -1, cv::LINE_AA);
     }
@@ -222,6 +228,9 @@ void write_plan_overlay(const fs::path& path, const PlanResult& r, const RgbdFra
                   r.chosen->index.unit.c_str());
   else
     std::snprintf(text, sizeof text, "no grasp: %s", r.reason.c_str());
+  if (!can_project(frame))
+    cv::putText(img, "table frame fitted by the segmenter: grasps not drawn (give camera_to_table in --camera)",
+                cv::Point(8, img.rows - 28), cv::FONT_HERSHEY_SIMPLEX, 0.4, cv::Scalar(0, 0, 255), 1);
   cv::putText(img, text, cv::Point(8, img.rows - 10), cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(0, 0, 0), 3);
   cv::putText(img, text, cv::Point(8, img.rows - 10), cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(255, 255, 255), 1);
   if (!cv::imwrite(path.string(), img)) throw std::runtime_error("cannot write " + path.string());

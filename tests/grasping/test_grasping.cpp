@@ -220,7 +220,7 @@ TEST_CASE("a finger that would land on a neighbour is rejected with its reason")
     if (near_angle(h.yaw_rad, 0)) {
       ++checked_x;
       // Overlap x in [0.047, 0.055]: 8 mm deep.
-      CHECK(h.rejected_reason == "finger_collision: finger 2 overlaps object 2 (penetration 0.0080 m)");
+      CHECK(h.rejected_reason == "finger_collision: finger 2 overlaps object 2");
     }
     if (near_angle(h.yaw_rad, 90)) {
       // Pads below y = 0 and above y = 0.04, beside object 2 (y in [0, 0.04]), never on it.

@@ -74,7 +74,6 @@ int apply_finger_collision_filter(const Scene& scene, std::vector<GraspHypothesi
   detail::Geos geos;
   const detail::SceneShapes shapes = detail::make_scene_shapes(geos, scene);
   const double reach = detail::pad_reach(scene.gripper);
-  detail::PadDistance pad_distance(geos, shapes);
   // Per object, the objects a pad of its grasps can touch at all: a pad point is within
   // `reach` of the contact, so farther objects need no GEOS query.
   std::vector<std::vector<std::size_t>> candidates(shapes.shapes.size());
@@ -96,11 +95,10 @@ int apply_finger_collision_filter(const Scene& scene, std::vector<GraspHypothesi
         if (detail::Bounds::gap(pad_bounds, s.bounds) > 0) continue;
         if (!pad) pad = detail::pad_geometry(geos, pads.footprints[static_cast<std::size_t>(f)]);
         if (!geos.intersects(s.prepared.get(), pad.get())) continue;
-        const double depth =
-            -pad_distance.signed_distance(pad.get(), pads.footprints[static_cast<std::size_t>(f)], g.yaw_rad, j);
+        // The depth itself is the interference ranker's business (it scores these too);
+        // computing it here would double the cost of every collision.
         g.rejected_reason = "finger_collision: finger " + std::to_string(f + 1) + " overlaps " +
-                            (j == row ? std::string("its own object ") : std::string("object ")) +
-                            std::to_string(s.id) + " (penetration " + metres(depth) + " m)";
+                            (j == row ? std::string("its own object ") : std::string("object ")) + std::to_string(s.id);
         ++rejected;
         break;
       }

@@ -232,6 +232,7 @@ const PadDistance::Rotated& PadDistance::rotated(std::size_t row, double yaw) {
   Rotated out;
   out.polygon = geos_.own(GEOSGeom_transformXY_r(geos_.handle(), shapes_.shapes[row].polygon.get(), to_grasp_frame, &r),
                           "GEOSGeom_transformXY");
+  out.prepared_polygon = geos_.prepare(out.polygon.get());
   out.boundary = geos_.own(GEOSBoundary_r(geos_.handle(), out.polygon.get()), "GEOSBoundary");
   out.prepared_boundary = geos_.prepare(out.boundary.get());
   return cache_.emplace(key, std::move(out)).first->second;
@@ -255,17 +256,21 @@ double PadDistance::signed_distance(const GEOSGeometry* pad, const Polygon2d& fo
   GeometryPtr overlap = geos_.own(GEOSClipByRect_r(h, obj.polygon.get(), box.xmin, box.ymin, box.xmax, box.ymax),
                                   "GEOSClipByRect");
   GeometryPtr vertices = geos_.own(GEOSGeom_extractUniquePoints_r(h, overlap.get()), "GEOSGeom_extractUniquePoints");
-  GeometryPtr pad_local = geos_.polygon({{box.xmin, box.ymin}, {box.xmax, box.ymin}, {box.xmax, box.ymax}, {box.xmin, box.ymax}},
-                                        {}, "finger pad");
-  GeometryPtr pad_boundary = geos_.own(GEOSBoundary_r(h, pad_local.get()), "GEOSBoundary");
   double depth = 0.0;
+  // Overlap vertices inside the pad lie on the object's boundary: their depth is the distance
+  // to the pad's sides, which for the axis-aligned pad box is its smallest coordinate margin.
   const int n = GEOSGetNumGeometries_r(h, vertices.get());
   for (int i = 0; i < n; ++i) {
+    double x = 0, y = 0;
     const GEOSGeometry* v = GEOSGetGeometryN_r(h, vertices.get(), i);
-    // A vertex of the overlap lies on at least one of the two boundaries, so one of these is 0.
-    const double to_pad = geos_.distance(pad_boundary.get(), v);
-    const double to_object = geos_.distance(obj.prepared_boundary.get(), v);
-    depth = std::max(depth, std::max(to_pad, to_object));
+    if (!GEOSGeomGetX_r(h, v, &x) || !GEOSGeomGetY_r(h, v, &y)) geos_.fail("GEOSGeomGetX/Y");
+    depth = std::max(depth, std::min({x - box.xmin, box.xmax - x, y - box.ymin, box.ymax - y}));
+  }
+  // Pad corners inside the object: their depth is the GEOS distance to the object's boundary.
+  for (const Eigen::Vector2d& c : local) {
+    GeometryPtr corner = geos_.point(c.x(), c.y());
+    if (geos_.intersects(obj.prepared_polygon.get(), corner.get()))
+      depth = std::max(depth, geos_.distance(obj.prepared_boundary.get(), corner.get()));
   }
   return -depth;
 }

@@ -118,6 +118,7 @@ class PadDistance {
  private:
   struct Rotated {
     GeometryPtr polygon;
+    PreparedPtr prepared_polygon;
     GeometryPtr boundary;
     PreparedPtr prepared_boundary;
   };
