@@ -544,6 +544,7 @@ AppConfig load_config(const std::string& path, const std::vector<std::string>& s
         const std::string sub = join(key, step);
         auto found = std::find_if(steps.begin(), steps.end(), [&](auto& s) { return s.first == step; });
         if (found == steps.end()) doc.fail(st->first, sub, unknown_key_message(step, "pipeline", names));
+        if (st->second.IsNull()) continue;  // `step: null` (e.g. from --set) switches an optional step off
         if (step == "filters") {
           if (!st->second.IsSequence()) doc.fail(st->second, sub, "pipeline.filters: expected a list of {plugin, params}, got " + node_kind(st->second));
           for (std::size_t k = 0; k < st->second.size(); ++k)
