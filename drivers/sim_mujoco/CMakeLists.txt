@@ -14,7 +14,7 @@ find_package(Threads REQUIRED)
 
 pilegrasp_add_algorithm_library(pilegrasp_sim
   SOURCES src/ur5_kinematics.cpp src/objects.cpp src/mesh_io.cpp src/world_builder.cpp
-          src/sim_cell.cpp src/renderer.cpp src/kinect_noise.cpp src/fakenect.cpp src/sim_devices.cpp
+          src/sim_cell.cpp src/sim_probe.cpp src/renderer.cpp src/kinect_noise.cpp src/fakenect.cpp src/sim_devices.cpp
   PRIVATE_LIBS ${_pilegrasp_mujoco} Threads::Threads
   INCLUDE ${CMAKE_CURRENT_SOURCE_DIR}/include)
 

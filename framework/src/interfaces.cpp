@@ -41,6 +41,15 @@ Status Cell::reset(std::uint64_t seed) {
   return do_reset(seed);
 }
 
+Status Cell::place_single_object(const std::string& object_spec, std::uint64_t) {
+  return Status::error(ErrorCode::Internal, instance_name() + ": place_single_object(" + object_spec +
+                                                ") is not supported by this cell (simulation only)");
+}
+
+Result<ProbeResult> Cell::probe_grasp(const GraspHypothesis&, const ProbeOptions&) {
+  return Status::error(ErrorCode::Internal, instance_name() + ": probe_grasp is not supported by this cell (simulation only)");
+}
+
 Result<RgbdFrame> Camera::grab(std::chrono::milliseconds deadline) {
   if (deadline.count() <= 0) return Status::error(ErrorCode::InvalidInput, instance_name() + ": deadline must be > 0");
   CallTimer t(*this);

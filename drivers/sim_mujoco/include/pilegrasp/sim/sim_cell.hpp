@@ -95,6 +95,10 @@ class SimCell final : public Cell {
   [[nodiscard]] bool reachable(const Pose& tool_in_table) const override;
   /// Drop point above the bin, table frame.
   [[nodiscard]] std::optional<Eigen::Vector3d> bin_position() const override;
+  // Index-study probe (src/sim_probe.cpp).
+  Status place_single_object(const std::string& object_spec, std::uint64_t seed) override;
+  [[nodiscard]] std::optional<std::vector<TrueFootprint>> true_footprints() const override;
+  Result<ProbeResult> probe_grasp(const GraspHypothesis& grasp, const ProbeOptions& options) override;
 
   // Scene control (tests, benchmarks).
   [[nodiscard]] const CellSettings& settings() const { return settings_; }
@@ -140,6 +144,10 @@ class SimCell final : public Cell {
   [[nodiscard]] std::vector<int> held_objects() const;
   [[nodiscard]] bool can_skip_physics() const;
   [[nodiscard]] Eigen::Isometry3d flange_in_base(const Pose& tool_in_table) const;
+  struct Snapshot;
+  [[nodiscard]] std::unique_ptr<Snapshot> take_snapshot() const;
+  void restore_snapshot(const Snapshot& s);
+  ProbeDirectionResult ramp_disturbance(int object, const Eigen::Matrix<double, 6, 1>& direction, const ProbeOptions& o);
 
   CellSettings settings_;
   GripperDescription gripper_;
