@@ -66,8 +66,7 @@ json object_json(const DetectedObject& o) {
           {"confidence", o.confidence}};
 }
 
-/// Without camera_to_table in the input the segmenter fitted the table frame itself, and the
-/// Segmenter interface does not hand that transform back: no pixel can be computed then.
+/// True when the frame carries a table frame (given, or copied from the segmenter's fit).
 bool can_project(const RgbdFrame& frame) { return frame.has_camera_to_table; }
 
 json pixel_json(const RgbdFrame& frame, const Eigen::Vector3d& p) {
@@ -245,13 +244,18 @@ int plan_command(const PlanOptions& opt, const GlobalOptions& g) {
     throw InputError("plan: --color/--depth need --camera K.yaml (the images carry no intrinsics)");
   Host host = load_host(opt.config, opt.sets, g.plugin_paths);
   if (!host.config.gripper) throw ConfigError(opt.config, "plan needs a `gripper:` description");
-  const RgbdFrame frame = from_pcd ? load_pcd(opt.pcd).frame : load_rgbd(opt.color, opt.depth, load_camera_file(opt.camera));
+  RgbdFrame frame = from_pcd ? load_pcd(opt.pcd).frame : load_rgbd(opt.color, opt.depth, load_camera_file(opt.camera));
   Pipeline pipeline = build_pipeline(host, opt.seed);
   PlannerOptions options;
   options.min_index_value = host.config.loop.min_index_value;
   Planner planner(pipeline, *host.config.gripper, options);
   // One frame offline: no cell, so no inverse kinematics; the reachability filter keeps all.
   const PlanResult result = planner.plan(frame);
+  // Without camera_to_table in the input, draw in the table frame the segmenter fitted.
+  if (!frame.has_camera_to_table && result.camera_to_table) {
+    frame.camera_to_table = *result.camera_to_table;
+    frame.has_camera_to_table = true;
+  }
 
   const fs::path out = opt.out;
   fs::create_directories(out);

@@ -83,6 +83,8 @@ Result<GripperStatus> Gripper::status() { return do_status(); }
 
 std::vector<DetectedObject> Segmenter::segment(const RgbdFrame& frame) {
   check_frame(frame, instance_name());
+  camera_to_table_used_.reset();
+  if (frame.has_camera_to_table) camera_to_table_used_ = frame.camera_to_table;
   CallTimer t(*this);
   return do_segment(frame);
 }

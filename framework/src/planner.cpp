@@ -41,6 +41,7 @@ PlanResult Planner::plan(const RgbdFrame& frame, const std::function<bool(const 
   auto t = Clock::now();
   std::vector<DetectedObject> objects = pipeline_.segmenter->segment(frame);
   r.timings_ms.segment = ms_since(t);
+  r.camera_to_table = pipeline_.segmenter->camera_to_table_used();
 
   t = Clock::now();
   if (pipeline_.change_detector) {

@@ -93,7 +93,9 @@ TEST_CASE("pick loop: failing grasps stop at the attempt limit") {
 }
 
 TEST_CASE("pick loop: a device fault stops the loop, keeping the attempt record") {
-  auto r = run_loop({"devices.arm.params.fault_on_move=5"});  // first attempt succeeds (4 moves), second faults
+  // A successful attempt makes 5 arm moves (approach, descend, lift, bin, retreat): move 6 is
+  // the second attempt's approach.
+  auto r = run_loop({"devices.arm.params.fault_on_move=6"});
   CHECK(r.summary.stop_reason == StopReason::Fault);
   CHECK(r.summary.stop_message.find("protective stop") != std::string::npos);
   REQUIRE(r.attempts.size() == 2);

@@ -6,6 +6,7 @@
 
 #include <functional>
 #include <limits>
+#include <optional>
 #include <vector>
 
 namespace pilegrasp {
@@ -30,8 +31,15 @@ class Segmenter : public PluginBase {
   /// Objects in the frame; an empty table gives an empty vector. Throws InputError if the
   /// frame's buffers do not match its intrinsics.
   std::vector<DetectedObject> segment(const RgbdFrame& frame);
+  /// The camera-to-table transform the last segment() worked in: the frame's own, or the one
+  /// the segmenter fitted when the frame had none (so grasps can be drawn in the image).
+  [[nodiscard]] std::optional<Eigen::Matrix4d> camera_to_table_used() const { return camera_to_table_used_; }
  protected:
   virtual std::vector<DetectedObject> do_segment(const RgbdFrame& frame) = 0;
+  /// Segmenters that fit the table frame report it here.
+  void report_camera_to_table(const Eigen::Matrix4d& t) { camera_to_table_used_ = t; }
+ private:
+  std::optional<Eigen::Matrix4d> camera_to_table_used_;
 };
 
 struct ChangeReport {

@@ -44,6 +44,8 @@ struct PlanResult {
   std::optional<ChosenGrasp> chosen;
   std::string reason;        ///< why nothing was chosen, when chosen is empty
   StageTimings timings_ms;
+  /// The table frame the objects are in (the frame's, or the segmenter's fit); for drawing.
+  std::optional<Eigen::Matrix4d> camera_to_table;
   int exact_evaluations = 0; ///< index evaluations (bounds save the others)
   int hypotheses_regenerated = 0;
   int hypotheses_reused = 0;
@@ -58,6 +60,11 @@ struct PlannerOptions {
 
 /// Top-down tool pose at the grasp centre (table frame): tool z points down (-z of the table),
 /// tool x is the closing direction (cos yaw, sin yaw, 0), tool y = z x x.
+/// TCP convention: the tool pose is the pad tips (the bottom of the fingers, between the pads),
+/// so its z is the grasp height `approach_height_m` = max(table + min_finger_clearance,
+/// top - grasp_depth) as the sampler computes it. The arm's TCP must be set to the pad tips
+/// (sim_mujoco: `tcp_above_tips: 0`; a real UR5: the TCP offset on the pendant).
+/// The descent onto this pose is force guarded on the cell: it stops at first contact.
 Pose grasp_tool_pose(const GraspHypothesis& g);
 
 class Planner {

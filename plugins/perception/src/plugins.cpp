@@ -113,6 +113,9 @@ class TableWatershed final : public pilegrasp::Segmenter {
             .doc("surfaces steeper than this are side walls and join the object they hang from (90 disables)"),
         ParamBuilder("min_segment_area_px").integer(150).range(1, 1000000).unit("px")
             .doc("smaller watershed segments merge into their longest-border neighbour"),
+        ParamBuilder("watershed").boolean(true)
+            .doc("false: no watershed split (the paper's Fig. 3 ablation): every connected region of the "
+                 "table-removed mask is one object (no colour/depth edges, one marker per region)"),
     });
   }
  protected:
@@ -127,9 +130,19 @@ class TableWatershed final : public pilegrasp::Segmenter {
     w.min_segment_area_px = static_cast<int>(p.get_int("min_segment_area_px"));
     w.merge_edgeless_fraction = p.get_double("merge_edgeless_fraction");
     w.wall_slope_deg = p.get_double("wall_slope_deg");
+    if (!p.get_bool("watershed")) {
+      // Without edges every mask pixel is a marker, so each connected region floods as one.
+      w.color_edge_threshold = 0;
+      w.depth_edge_threshold = 0;
+      w.marker_distance_ratio = 0;
+      w.min_marker_distance_px = 0;
+    }
   }
   std::vector<pilegrasp::DetectedObject> do_segment(const pilegrasp::RgbdFrame& frame) override {
-    return pp::segment_table_watershed(frame, options_);
+    Eigen::Matrix4d used;
+    auto objects = pp::segment_table_watershed(frame, options_, &used);
+    report_camera_to_table(used);
+    return objects;
   }
  private:
   pp::TableWatershedOptions options_;
@@ -154,7 +167,10 @@ class DepthClusters final : public pilegrasp::Segmenter {
     options_.clusters.min_points = static_cast<int>(p.get_int("min_cluster_points"));
   }
   std::vector<pilegrasp::DetectedObject> do_segment(const pilegrasp::RgbdFrame& frame) override {
-    return pp::segment_depth_clusters(frame, options_);
+    Eigen::Matrix4d used;
+    auto objects = pp::segment_depth_clusters(frame, options_, &used);
+    report_camera_to_table(used);
+    return objects;
   }
  private:
   pp::DepthClusterOptions options_;

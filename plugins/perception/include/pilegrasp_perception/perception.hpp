@@ -195,7 +195,9 @@ struct TableWatershedOptions {
   WatershedOptions watershed;
   FootprintOptions footprint;
 };
-std::vector<DetectedObject> segment_table_watershed(const RgbdFrame& frame, const TableWatershedOptions& options);
+/// `camera_to_table_used`, if given, receives the table frame used (fitted when the frame has none).
+std::vector<DetectedObject> segment_table_watershed(const RgbdFrame& frame, const TableWatershedOptions& options,
+                                                    Eigen::Matrix4d* camera_to_table_used = nullptr);
 
 struct DepthClusterOptions {
   TableSource table = TableSource::Auto;
@@ -204,7 +206,8 @@ struct DepthClusterOptions {
   ClusterOptions clusters;
   FootprintOptions footprint;
 };
-std::vector<DetectedObject> segment_depth_clusters(const RgbdFrame& frame, const DepthClusterOptions& options);
+std::vector<DetectedObject> segment_depth_clusters(const RgbdFrame& frame, const DepthClusterOptions& options,
+                                                   Eigen::Matrix4d* camera_to_table_used = nullptr);
 
 // ---------------------------------------------------------------------------------------------
 // Change detection (paper §4.1, last paragraph)
