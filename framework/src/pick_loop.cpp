@@ -55,7 +55,9 @@ Status PickLoop::execute(const ChosenGrasp& chosen, AttemptRecord& record) {
 
   if (auto s = gripper.move(open_width, grip_speed, gripper_.max_grip_force); !s) return s;
   if (auto s = arm.move_to(in_base(at_height(grasp, grasp.position.z() + loop_.approach_height)), v, a); !s) return s;
-  if (auto s = arm.move_to(in_base(grasp), v * 0.5, a); !s) return s;
+  // The descent is slow enough for a force-guarded stop (the cell or the robot program stops it
+  // on first contact; a hard press is a protective stop): at most 0.1 m/s, 2 mm per 20 ms.
+  if (auto s = arm.move_to(in_base(grasp), std::min(0.1, v * 0.5), a); !s) return s;
   if (auto s = gripper.move(0.0, grip_speed, gripper_.max_grip_force); !s) return s;
   if (auto s = arm.move_to(in_base(at_height(grasp, loop_.lift_height)), v * 0.5, a); !s) return s;
 
@@ -78,12 +80,26 @@ Status PickLoop::execute(const ChosenGrasp& chosen, AttemptRecord& record) {
     drop.position = bin;
     drop.position.z() = std::max(bin.z(), loop_.lift_height);
     if (auto s = arm.move_to(in_base(drop), v, a); !s) return s;
+    if (auto s = gripper.move(open_width, grip_speed, gripper_.max_grip_force); !s) return s;
+    // Retreat upwards after the release: the object falls into the bin meanwhile, so the
+    // outcome below sees it there and not in mid-air beside the workspace.
+    if (auto s = arm.move_to(in_base(at_height(drop, drop.position.z() + 0.05)), v, a); !s) return s;
+  } else {
+    if (auto s = gripper.move(open_width, grip_speed, gripper_.max_grip_force); !s) return s;
   }
-  if (auto s = gripper.move(open_width, grip_speed, gripper_.max_grip_force); !s) return s;
   if (truth) {
     // Objects released above the bin are counted by the cell; refresh what was lifted.
     auto after = devices_.cell->ground_truth();
     if (after && record.lifted_ids.empty()) record.lifted_ids = after->lifted_last_attempt;
+    // An object counts as picked when it reached the bin: one that slipped out on the way (back
+    // onto the pile, or beside the workspace) was lifted but not removed.
+    if (after) {
+      auto still_on_table = [&](int id) {
+        return std::find(after->objects_in_workspace.begin(), after->objects_in_workspace.end(), id) != after->objects_in_workspace.end() ||
+               std::find(after->objects_out_of_workspace.begin(), after->objects_out_of_workspace.end(), id) != after->objects_out_of_workspace.end();
+      };
+      std::erase_if(record.lifted_ids, still_on_table);
+    }
   }
   const std::size_t n = record.lifted_ids.size();
   if (truth) record.outcome = n == 0 ? AttemptOutcome::None : (n == 1 ? AttemptOutcome::Success : AttemptOutcome::Double);
@@ -98,7 +114,9 @@ RunSummary PickLoop::run(const RunObserver& observer) {
   auto truth0 = devices_.cell->ground_truth();
   bool counted_objects = false;
   if (truth0) {
-    summary.objects = static_cast<int>(truth0->objects_in_workspace.size());
+    // Every object on the table counts, also one the pile drop threw past the workspace edge
+    // (it is still seen, reachable and picked, and counts as left if it stays).
+    summary.objects = static_cast<int>(truth0->objects_in_workspace.size() + truth0->objects_out_of_workspace.size());
     counted_objects = true;
   }
   std::set<int> pushed_before;

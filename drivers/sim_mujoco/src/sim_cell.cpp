@@ -57,6 +57,7 @@ ParamSchema SimCell::schema() {
   const CellSettings d;
   return {
       ParamBuilder("objects").word(d.objects).doc("paper11 | random:N | meshes:DIR (OBJ/STL, YCB or URDF folder) | DIR"),
+      ParamBuilder("only_object").word(d.only_object).doc("non-empty: the pile holds only this object of the set, by name (precondition tests)"),
       ParamBuilder("fixed_seed").integer(d.fixed_seed).range(-1, 9.0e15).doc("-1: each reset uses its seed; >= 0: always this pile"),
       ParamBuilder("shape_seed").integer(d.shape_seed).range(-1, 9.0e15).doc("-1: random:N shapes / mesh choice follow the pile seed; >= 0: fixed"),
       ParamBuilder("max_mesh_objects").integer(d.max_mesh_objects).range(1, 60).doc("objects drawn from a mesh folder"),
@@ -81,6 +82,7 @@ ParamSchema SimCell::schema() {
       ParamBuilder("lift_threshold").number(d.lift_threshold).range(0.005, 0.5).unit("m").doc("rise that counts an object as lifted"),
       ParamBuilder("grasp_noslip_iterations").integer(d.grasp_noslip_iterations).range(0, 50).doc("noslip iterations while the gripper is closed"),
       ParamBuilder("protective_stop_force").number(d.protective_stop_force).range(0, 1e4).unit("N").doc("contact force along the approach that stops the arm; 0 = off"),
+      ParamBuilder("contact_stop_force").number(d.contact_stop_force).range(0, 1e4).unit("N").doc("a descent along the approach axis stops, successfully, at this contact force (force-guarded move); 0 = off"),
       ParamBuilder("max_tool_speed").number(d.max_tool_speed).range(0.01, 3).unit("m/s").doc("tool speed cap"),
       ParamBuilder("max_tool_acceleration").number(d.max_tool_acceleration).range(0.05, 20).unit("m/s^2").doc("tool acceleration cap"),
       ParamBuilder("fast_transit").boolean(d.fast_transit).doc("skip physics while the open hand travels clear of a resting pile"),
@@ -91,6 +93,7 @@ ParamSchema SimCell::schema() {
 void SimCell::do_configure(const Parameters& p) {
   CellSettings s;
   s.objects = p.get_string("objects");
+  s.only_object = p.get_string("only_object");
   s.fixed_seed = p.get_int("fixed_seed");
   s.shape_seed = p.get_int("shape_seed");
   s.max_mesh_objects = static_cast<int>(p.get_int("max_mesh_objects"));
@@ -118,6 +121,7 @@ void SimCell::do_configure(const Parameters& p) {
   s.lift_threshold = p.get_double("lift_threshold");
   s.grasp_noslip_iterations = static_cast<int>(p.get_int("grasp_noslip_iterations"));
   s.protective_stop_force = p.get_double("protective_stop_force");
+  s.contact_stop_force = p.get_double("contact_stop_force");
   s.max_tool_speed = p.get_double("max_tool_speed");
   s.max_tool_acceleration = p.get_double("max_tool_acceleration");
   s.real_time_factor = p.get_double("real_time_factor");
@@ -129,7 +133,10 @@ void SimCell::do_configure(const Parameters& p) {
   if (context().gripper) gripper_ = *context().gripper;
   // Validate the object spec now (a bad word is a configuration error, not a runtime one).
   try {
-    (void)objects_from_spec(s.objects, 0, s.max_mesh_objects, s.mesh_density, s.mesh_friction, s.mesh_scale);
+    const auto objects = objects_from_spec(s.objects, 0, s.max_mesh_objects, s.mesh_density, s.mesh_friction, s.mesh_scale);
+    if (!s.only_object.empty() && s.objects.rfind("random:", 0) != 0 &&
+        std::none_of(objects.begin(), objects.end(), [&](const ObjectSpec& o) { return o.name == s.only_object; }))
+      throw InputError("sim_mujoco: only_object '" + s.only_object + "' is not in the object set '" + s.objects + "'");
   } catch (const InputError& e) {
     throw ConfigError("", e.what());
   }
@@ -168,6 +175,10 @@ void SimCell::build_pile(std::uint64_t seed) {
   const std::uint64_t shape_seed = s.shape_seed >= 0 ? static_cast<std::uint64_t>(s.shape_seed) : seed;
   std::vector<ObjectSpec> objects =
       objects_from_spec(s.objects, shape_seed, s.max_mesh_objects, s.mesh_density, s.mesh_friction, s.mesh_scale);
+  if (!s.only_object.empty()) {
+    std::erase_if(objects, [&](const ObjectSpec& o) { return o.name != s.only_object; });
+    if (objects.empty()) throw InputError("sim_mujoco: only_object '" + s.only_object + "' is not in the object set '" + s.objects + "'");
+  }
   // §5.1: objects placed at random in a small box, dropped onto the table, the box removed.
   std::vector<std::size_t> order(objects.size());
   std::iota(order.begin(), order.end(), 0);
@@ -439,6 +450,11 @@ Status SimCell::move_tool(const Pose& requested, double speed, double accelerati
   const int n = std::max(1, static_cast<int>(std::ceil(profile.t_total / dt)));
   const auto start = std::chrono::steady_clock::now();
   bool skipping = false;
+  // A force-guarded move: it goes (mostly) down the tool's approach axis, e.g. the descent onto
+  // a grasp; a real UR5 program runs it as a moveL that stops on a small tool force.
+  const Vec3 approach_axis = q0.toRotationMatrix().col(2);
+  Pose reached = target;
+  const bool guarded = settings_.contact_stop_force > 0 && delta.norm() > 1e-4 && delta.dot(approach_axis) > 0.8 * delta.norm();
   for (int i = 1; i <= n + static_cast<int>(0.08 / dt); ++i) {
     const double s = length > 0 ? std::min(1.0, profile.at(i * dt) / length) : 1.0;
     const Eigen::Quaterniond q = q0.slerp(s, q1);
@@ -469,7 +485,8 @@ Status SimCell::move_tool(const Pose& requested, double speed, double accelerati
       const auto due = start + std::chrono::duration<double>(i * dt / settings_.real_time_factor);
       std::this_thread::sleep_until(std::chrono::time_point_cast<std::chrono::steady_clock::duration>(due));
     }
-    if (settings_.protective_stop_force > 0 && i % 5 == 0 && !skipping) {
+    const bool check_guard = guarded && !skipping;
+    if (check_guard || (settings_.protective_stop_force > 0 && i % 5 == 0 && !skipping)) {
       // Contact force on the hand along its approach axis (pushing into the pile or the table);
       // the squeeze itself is across that axis and does not count.
       const Vec3 approach(d->xmat[9 * w.hand_body + 2], d->xmat[9 * w.hand_body + 5], d->xmat[9 * w.hand_body + 8]);
@@ -486,7 +503,15 @@ Status SimCell::move_tool(const Pose& requested, double speed, double accelerati
                                  f[2] * Vec3(con.frame[6], con.frame[7], con.frame[8]);
         along += std::abs(world_force.dot(approach));
       }
-      if (along > settings_.protective_stop_force) {
+      if (check_guard && along > settings_.contact_stop_force) {
+        // Force-guarded descent: stop on first contact, where the hand is, and report success
+        // (the grasp then closes at the height where the fingers touched).
+        for (int k = 0; k < 3; ++k) d->mocap_pos[3 * w.mocap_id + k] = d->xpos[3 * w.hand_body + k];
+        for (int k = 0; k < 4; ++k) d->mocap_quat[4 * w.mocap_id + k] = d->xquat[4 * w.hand_body + k];
+        reached.position = Vec3(d->xpos[3 * w.hand_body], d->xpos[3 * w.hand_body + 1], d->xpos[3 * w.hand_body + 2]);
+        break;
+      }
+      if (settings_.protective_stop_force > 0 && along > settings_.protective_stop_force) {
         // Halt where the hand is, as a protective stop would.
         for (int k = 0; k < 3; ++k) d->mocap_pos[3 * w.mocap_id + k] = d->xpos[3 * w.hand_body + k];
         for (int k = 0; k < 4; ++k) d->mocap_quat[4 * w.mocap_id + k] = d->xquat[4 * w.hand_body + k];
@@ -498,7 +523,7 @@ Status SimCell::move_tool(const Pose& requested, double speed, double accelerati
       }
     }
   }
-  if (auto q = ur5_nearest_solution(flange_in_base(target), w.joints, settings_.ur5_limits)) w.joints = *q;
+  if (auto q = ur5_nearest_solution(flange_in_base(reached), w.joints, settings_.ur5_limits)) w.joints = *q;
   return Status::success();
 }
 

@@ -1,5 +1,6 @@
 #include <pilegrasp/sim/sim_devices.hpp>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 
@@ -112,12 +113,17 @@ Result<ArmState> SimUr5::do_state() {
 
 // ---------------------------------------------------------------- gripper
 ParamSchema Sim2f85::schema() {
-  return {ParamBuilder("require_activation").boolean(true).doc("moves before activate() fail with NotReady, as on the real 2F-85")};
+  return {ParamBuilder("require_activation").boolean(true).doc("moves before activate() fail with NotReady, as on the real 2F-85"),
+          ParamBuilder("force_limit").number(0.0).range(0, 1e4).unit("N")
+              .doc("caps the squeeze the simulated pads apply (0 = the requested force). MuJoCo's soft contacts "
+                   "let stiff pads pass through light convex parts at high force (an 18 mm, 18 g marker: 1.8 mm "
+                   "penetration at 60 N, squeezed through at 200 N), which a real part does not do")};
 }
 
 void Sim2f85::do_configure(const Parameters& p) {
   cell_ = &sim_cell_of(context(), "sim_2f85");
   require_activation_ = p.get_bool("require_activation");
+  force_limit_ = p.get_double("force_limit");
   if (context().gripper) cell_->set_gripper_description(*context().gripper);
 }
 
@@ -128,7 +134,7 @@ Status Sim2f85::do_activate() {
 
 Status Sim2f85::do_move(double width, double speed, double force) {
   if (require_activation_ && !activated_) return Status::error(ErrorCode::NotReady, "sim_2f85: move before activate()");
-  return cell_->gripper_move(width, speed, force);
+  return cell_->gripper_move(width, speed, force_limit_ > 0 ? std::min(force, force_limit_) : force);
 }
 
 Result<GripperStatus> Sim2f85::do_status() {

@@ -18,6 +18,7 @@ struct SimWorld;  // MuJoCo model + data + bookkeeping (src/world.hpp)
 
 struct CellSettings {
   std::string objects = "paper11";
+  std::string only_object;           ///< non-empty: the pile holds only this object of the set (by name)
   std::int64_t fixed_seed = -1;      ///< >= 0: every reset uses this seed (same pile)
   std::int64_t shape_seed = -1;      ///< >= 0: random:N / meshes choice fixed across resets
   int max_mesh_objects = 11;
@@ -42,6 +43,9 @@ struct CellSettings {
   double lift_threshold = 0.05;      ///< m an object must rise to count as lifted
   int grasp_noslip_iterations = 5;   ///< noslip solver iterations while the gripper is closed
   double protective_stop_force = 150.0;  ///< N along the approach axis; 0 = off
+  /// N: a move that goes down the approach axis stops where the contact force along that axis
+  /// first exceeds this, and succeeds (a force-guarded moveL); 0 = off (such moves press on).
+  double contact_stop_force = 0.0;
   double max_tool_speed = 1.0;       ///< m/s (UR5 tool speed limit)
   double max_tool_acceleration = 3.0;
   double real_time_factor = 0.0;     ///< 0 = as fast as possible; 1 = wall-clock pace

@@ -65,6 +65,7 @@ class Sim2f85 final : public Gripper {
   SimCell* cell_ = nullptr;
   bool activated_ = false;
   bool require_activation_ = true;
+  double force_limit_ = 0.0;  ///< N, 0 = none (see the force_limit parameter)
 };
 
 }  // namespace pilegrasp::sim
