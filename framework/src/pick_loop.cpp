@@ -63,6 +63,8 @@ Status PickLoop::execute(const ChosenGrasp& chosen, AttemptRecord& record) {
 
   // What the grasp holds is judged after the lift: ground truth in simulation, the gripper's
   // object detection on hardware.
+  // The planner may learn only from what a real robot knows: the gripper's object detection.
+  if (auto st = gripper.status(); st) record.gripper_holding = st->object_detected;
   auto truth = devices_.cell->ground_truth();
   bool holding = false;
   if (truth) {
@@ -191,6 +193,7 @@ RunSummary PickLoop::run(const RunObserver& observer) {
       finish(StopReason::Fault, s.message);
       break;
     }
+    if (!rec.gripper_holding) planner_.note_failed_grasp(rec.grasp.grasp);
     if (rec.outcome == AttemptOutcome::Success) ++successes;
     summary.removed += static_cast<int>(rec.lifted_ids.size());
     if (!devices_.cell->ground_truth() && rec.outcome == AttemptOutcome::Success) summary.removed += 1;

@@ -33,7 +33,10 @@ void Planner::reset() {
   previous_frame_.reset();
   previous_objects_.clear();
   previous_hypotheses_.clear();
+  failed_grasps_.clear();
 }
+
+void Planner::note_failed_grasp(const GraspHypothesis& grasp) { failed_grasps_[grasp.object_id].push_back(grasp); }
 
 PlanResult Planner::plan(const RgbdFrame& frame, const std::function<bool(const Pose&)>& reachable) {
   const auto t_start = Clock::now();
@@ -77,6 +80,24 @@ PlanResult Planner::plan(const RgbdFrame& frame, const std::function<bool(const 
     }
   }
   r.timings_ms.sample = ms_since(t);
+
+  // Failed grasps stay excluded only while their object is unchanged.
+  for (auto it = failed_grasps_.begin(); it != failed_grasps_.end();) {
+    const DetectedObject* o = r.scene.find(it->first);
+    if (!o || o->changed) it = failed_grasps_.erase(it);
+    else ++it;
+  }
+  for (auto& h : r.hypotheses) {
+    auto f = failed_grasps_.find(h.object_id);
+    if (f == failed_grasps_.end()) continue;
+    for (const auto& bad : f->second) {
+      const double dyaw = std::abs(std::remainder(h.yaw_rad - bad.yaw_rad, M_PI));
+      if ((h.centre.head<2>() - bad.centre.head<2>()).norm() < 0.004 && dyaw < 0.09) {
+        h.rejected_reason = "failed_before: this grasp failed on the unchanged object";
+        break;
+      }
+    }
+  }
 
   t = Clock::now();
   for (auto& f : pipeline_.filters) f->apply(r.scene, r.hypotheses);

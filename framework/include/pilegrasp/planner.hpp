@@ -75,6 +75,9 @@ class Planner {
   PlanResult plan(const RgbdFrame& frame, const std::function<bool(const Pose&)>& reachable = {});
   /// Forget the previous frame (e.g. a new pile).
   void reset();
+  /// A grasp that failed without changing its object: it is not chosen again while the
+  /// change detector keeps that object unchanged (otherwise the same best grasp repeats).
+  void note_failed_grasp(const GraspHypothesis& grasp);
 
  private:
   Pipeline& pipeline_;
@@ -83,6 +86,7 @@ class Planner {
   std::optional<RgbdFrame> previous_frame_;
   std::vector<DetectedObject> previous_objects_;
   std::map<int, std::vector<GraspHypothesis>> previous_hypotheses_;  ///< by object id, unfiltered
+  std::map<int, std::vector<GraspHypothesis>> failed_grasps_;        ///< by object id, while unchanged
 };
 
 }  // namespace pilegrasp
