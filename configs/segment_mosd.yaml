@@ -1,6 +1,6 @@
 # The mOSD Kinect scenes (../shared/data/rgbd/mosd): an angled camera over a real table, not the
 # paper's overhead set-up. The PCD carries its own points (intrinsics are fitted to them) and no
-# camera_to_table, so the table plane is fitted (RANSAC). Measured in docs/results-perception.md:
+# camera_to_table, so the table plane is fitted (RANSAC). Measured in docs/results.md:
 # geometric clustering scores best here (object F1 0.65); the watershed needs wall merging off
 # (walls are most of what an angled camera sees) and over-splits textured boxes.
 #   pilegrasp segment --config configs/segment_mosd.yaml --pcd test44.pcd --out DIR

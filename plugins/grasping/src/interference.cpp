@@ -97,7 +97,7 @@ ObjectRanking rank_by_interference(const Scene& scene, std::vector<GraspHypothes
   // (i, j) = 1 when j is within the interference distance of i (GEOS polygon distance, the
   // exact equivalent of testing j against i's round offset) and rises above the bottom of
   // the fingers at i's grasp height. Not symmetric in general: the height test uses i's
-  // grasp height (docs/results-grasping.md).
+  // grasp height (docs/results.md).
   ranking.interference.assign(n, std::vector<int>(n, 0));
   for (std::size_t i = 0; i < n; ++i) {
     ranking.interference[i][i] = 1;
