@@ -37,35 +37,6 @@ struct PlanOptions {
 
 json vec_json(const Eigen::Vector3d& v) { return {v.x(), v.y(), v.z()}; }
 
-json pixels_json(const PixelContour& c) {
-  json a = json::array();
-  for (const auto& p : c) a.push_back({p.x(), p.y()});
-  return a;
-}
-
-json polygon_json(const Polygon2d& poly) {
-  json a = json::array();
-  for (const auto& p : poly) a.push_back({p.x(), p.y()});
-  return a;
-}
-
-/// The perception issue's object schema (objects.json of `pilegrasp segment`).
-json object_json(const DetectedObject& o) {
-  json holes_px = json::array(), holes_m = json::array();
-  for (const auto& h : o.holes_px) holes_px.push_back(pixels_json(h));
-  for (const auto& h : o.holes_m) holes_m.push_back(polygon_json(h));
-  return {{"id", o.id},
-          {"contour_px", pixels_json(o.contour_px)},
-          {"holes_px", holes_px},
-          {"polygon_m", polygon_json(o.polygon_m)},
-          {"holes_m", holes_m},
-          {"centroid_m", vec_json(o.centroid_m)},
-          {"area_m2", o.area_m2},
-          {"top_height_m", o.top_height_m},
-          {"volume_m3", o.volume_m3},
-          {"confidence", o.confidence}};
-}
-
 /// True when the frame carries a table frame (given, or copied from the segmenter's fit).
 bool can_project(const RgbdFrame& frame) { return frame.has_camera_to_table; }
 
