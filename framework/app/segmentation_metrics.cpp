@@ -2,6 +2,9 @@
 
 #include <algorithm>
 #include <map>
+#include <set>
+#include <tuple>
+#include <vector>
 #include <stdexcept>
 
 namespace pilegrasp::app {
@@ -22,14 +25,25 @@ SegmentationScores score_segmentation(const std::vector<std::uint32_t>& predicte
   s.true_objects = static_cast<int>(true_area.size());
   s.predicted_objects = static_cast<int>(pred_area.size());
   std::map<std::uint32_t, int> pieces_of_truth, objects_in_pred;
-  double iou_sum = 0;
+  std::vector<std::tuple<double, std::uint32_t, std::uint32_t>> candidates;  // (IoU, pred, truth)
   for (const auto& [key, n] : inter) {
     const double a = static_cast<double>(pred_area[key.first]), b = static_cast<double>(true_area[key.second]);
     const double iou = static_cast<double>(n) / (a + b - static_cast<double>(n));
-    // IoU > 0.5 pairs are unique on both sides, so thresholding is already a one-to-one matching.
-    if (iou >= iou_threshold) { ++s.matched; iou_sum += iou; }
+    if (iou >= iou_threshold) candidates.emplace_back(iou, key.first, key.second);
     if (static_cast<double>(n) > 0.5 * a) ++pieces_of_truth[key.second];  // most of the prediction lies in this object
     if (static_cast<double>(n) > 0.5 * b) ++objects_in_pred[key.first];   // most of the object lies in this prediction
+  }
+  // One-to-one: pairs above 0.5 are unique on both sides, but two halves of an object can both
+  // reach exactly 0.5 (and lower thresholds allow more): take the best pairs first, each side once.
+  std::sort(candidates.begin(), candidates.end(), [](const auto& x, const auto& y) { return std::get<0>(x) > std::get<0>(y); });
+  std::set<std::uint32_t> used_pred, used_truth;
+  double iou_sum = 0;
+  for (const auto& [iou, p, t] : candidates) {
+    if (used_pred.count(p) || used_truth.count(t)) continue;
+    used_pred.insert(p);
+    used_truth.insert(t);
+    ++s.matched;
+    iou_sum += iou;
   }
   for (const auto& [t, k] : pieces_of_truth) s.over_segmented += k >= 2;
   for (const auto& [p, k] : objects_in_pred) s.under_segmented += k >= 2;

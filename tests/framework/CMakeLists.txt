@@ -21,6 +21,12 @@ target_compile_definitions(test_framework PRIVATE ${_defs})
 target_include_directories(test_framework PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/plugins)
 add_dependencies(test_framework test_plugins no_manifest wrong_build_info unknown_kind duplicate pilegrasp)
 
+# The host's frame readers and segmentation scores (framework/app), compiled into their own test.
+pilegrasp_add_test(test_frame_io
+  SOURCES test_frame_io.cpp ${PROJECT_SOURCE_DIR}/framework/app/frame_io.cpp ${PROJECT_SOURCE_DIR}/framework/app/segmentation_metrics.cpp
+  LIBS yaml-cpp opencv_core opencv_imgproc opencv_imgcodecs nlohmann_json::nlohmann_json TIMEOUT 60)
+target_include_directories(test_frame_io PRIVATE ${PROJECT_SOURCE_DIR}/framework/app)
+
 # The plugin template builds out of tree against the installed package and loads in the host.
 add_test(NAME test_template_out_of_tree
   COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${CMAKE_SOURCE_DIR} -DBINARY_DIR=${CMAKE_BINARY_DIR}

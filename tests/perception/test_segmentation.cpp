@@ -295,3 +295,40 @@ TEST_CASE("bad frames are rejected with the field named", "[perception]") {
   s2.frame.has_camera_to_table = false;
   CHECK_THROWS_WITH(pp::make_table_view(s2.frame, pp::TableSource::Frame, {}), Catch::Contains("camera_to_table"));
 }
+
+TEST_CASE("crease edges split objects in contact in an angled view, never one box at its corners", "[perception]") {
+  // A Kinect-like angled view (camera 0.7 m from the pile, 50 deg down) with 1 mm depth noise.
+  const auto cam = look_at_camera({-0.45, 0.0, 0.55}, {0.0, 0.0, 0.0});
+  pilegrasp::testing::RenderOptions ro;
+  ro.depth_noise_sd = 0.001;
+  const Shape bottom = make_box(0.0, 0.0, 0.12, 0.10, 0.04, 0.2, kGrey);
+  const Shape on_top = make_box(0.005, 0.0, 0.05, 0.04, 0.05, 0.2, kGrey, bottom.top());
+  const Shape beside = make_box(0.0, 0.10, 0.06, 0.10, 0.08, 0.2, kGrey);  // touches the bottom box
+  const Shape alone = make_box(0.0, -0.16, 0.07, 0.07, 0.06, 0.6, kGrey);
+  const auto frame = render({bottom, on_top, beside, alone}, cam, ro).frame;
+  pp::DepthClusterOptions euclidean;
+  // Pure Euclidean clustering: the stack and the box beside it are one cluster.
+  CHECK(pp::segment_depth_clusters(frame, euclidean).size() == 2);
+  pp::DepthClusterOptions creases;
+  creases.clusters.crease_angle_deg = 40;
+  const auto objects = pp::segment_depth_clusters(frame, creases);
+  REQUIRE(objects.size() == 4);
+  CHECK(nearest(objects, 0.005, 0.0).top_height_m == Approx(on_top.top()).margin(0.003));
+  CHECK(nearest(objects, 0.0, 0.10).top_height_m == Approx(beside.top()).margin(0.003));
+  // The lone box shows its top and two side faces (convex edges): still one object.
+  CHECK(iou_with_truth(nearest(objects, 0.0, -0.16), alone) >= 0.85);
+}
+
+TEST_CASE("colour edges split flush same-height objects in depth clusters", "[perception]") {
+  const Shape a = make_box(-0.03, 0.0, 0.06, 0.06, 0.04, 0.0, kRed);
+  const Shape b = make_box(0.03, 0.0, 0.06, 0.06, 0.04, 0.0, kBlue);
+  const auto frame = render({a, b}, overhead_camera()).frame;
+  pp::DepthClusterOptions o;
+  o.clusters.crease_angle_deg = 40;
+  CHECK(pp::segment_depth_clusters(frame, o).size() == 1);  // flush tops: no crease, no step
+  o.clusters.color_edge_threshold = 40;
+  const auto objects = pp::segment_depth_clusters(frame, o);
+  REQUIRE(objects.size() == 2);
+  CHECK(iou_with_truth(nearest(objects, -0.03, 0), a) >= 0.9);
+  CHECK(iou_with_truth(nearest(objects, 0.03, 0), b) >= 0.9);
+}

@@ -157,6 +157,13 @@ class DepthClusters final : public pilegrasp::Segmenter {
         ParamBuilder("cluster_tolerance_per_metre").number(0.005).range(0, 0.5).unit("1")
             .doc("tolerance added per metre of depth (depth noise grows with range)"),
         ParamBuilder("min_cluster_points").integer(150).range(1, 1000000).unit("1").doc("smaller clusters are noise"),
+        ParamBuilder("crease_angle_deg").number(0).range(0, 180).unit("deg")
+            .doc("concave creases (normals turning towards each other) sharper than this separate touching "
+                 "objects; convex edges never separate (0 = off: pure Euclidean clustering)"),
+        ParamBuilder("normal_radius").number(0.008).range(1e-3, 0.1).unit("m")
+            .doc("support of the surface normals used by the crease edges"),
+        ParamBuilder("color_edge_threshold").number(0).range(0, 255).unit("1")
+            .doc("colour step (0..255) that separates clusters where depth shows no edge (0 = off)"),
     });
   }
  protected:
@@ -165,6 +172,9 @@ class DepthClusters final : public pilegrasp::Segmenter {
     options_.clusters.tolerance = p.get_double("cluster_tolerance");
     options_.clusters.tolerance_per_metre = p.get_double("cluster_tolerance_per_metre");
     options_.clusters.min_points = static_cast<int>(p.get_int("min_cluster_points"));
+    options_.clusters.crease_angle_deg = p.get_double("crease_angle_deg");
+    options_.clusters.normal_radius = p.get_double("normal_radius");
+    options_.clusters.color_edge_threshold = p.get_double("color_edge_threshold");
   }
   std::vector<pilegrasp::DetectedObject> do_segment(const pilegrasp::RgbdFrame& frame) override {
     Eigen::Matrix4d used;

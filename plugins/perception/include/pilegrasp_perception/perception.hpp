@@ -144,10 +144,22 @@ struct ClusterOptions {
   double tolerance = 0.01;          ///< m, max 3-D distance between neighbouring pixels of a cluster
   double tolerance_per_metre = 0.005;  ///< m per m of depth, added for the depth noise growth
   int min_points = 150;
+  /// Concave creases (surface normals turning towards each other) sharper than this separate
+  /// clusters: where two touching objects meet, or an object stands on another. Convex edges
+  /// (the corners of one box) never separate. 0 disables (pure Euclidean clustering).
+  double crease_angle_deg = 0.0;
+  /// m; support of the surface normals (central differences over this distance on the surface,
+  /// converted to pixels at each pixel's depth). Larger = less depth noise, blunter creases.
+  double normal_radius = 0.008;
+  /// Grey-level step (0..255, largest Sobel step over R, G, B) that separates clusters where the
+  /// depth shows neither a crease nor a step (two flush faces of different colour). 0 disables.
+  double color_edge_threshold = 0.0;
 };
 
 /// Euclidean clustering on the organised cloud: 8-connected pixels of the mask whose 3-D points
-/// are closer than the tolerance belong to one cluster.
+/// are closer than the tolerance belong to one cluster. With `crease_angle_deg` (and optionally
+/// `color_edge_threshold`), edge pixels are cut out first, the remaining
+/// pixels are clustered, then the edge pixels join the cluster they touch in 3-D.
 LabelImage depth_clusters(const RgbdFrame& frame, const TableView& view, const Mask& object_mask,
                           const ClusterOptions& options);
 
