@@ -35,13 +35,21 @@ struct Vec3 {
 
 LabelImage depth_clusters(const RgbdFrame& frame, const TableView& view, const Mask& object_mask,
                           const ClusterOptions& options) {
-  const int w = frame.width(), h = frame.height();
   LabelImage out;
+  depth_clusters(frame, view, object_mask, options, out);
+  return out;
+}
+
+void depth_clusters(const RgbdFrame& frame, const TableView& view, const Mask& object_mask,
+                    const ClusterOptions& options, LabelImage& out) {
+  const int w = frame.width(), h = frame.height();
   out.width = w;
   out.height = h;
+  out.count = 0;
   out.data.assign(static_cast<std::size_t>(w) * h, 0);
   const cv::Rect roi = detail::nonzero_bounds(detail::mask_view(object_mask), 0);
-  if (roi.empty()) return out;  // no object pixel: no clusters, a normal result
+  out.bounds = {roi.x, roi.y, roi.width, roi.height};
+  if (roi.empty()) return;  // no object pixel: no clusters, a normal result
   const int rw = roi.width, rh = roi.height;
   const std::size_t n = static_cast<std::size_t>(rw) * rh;
   thread_local ClusterWorkspace ws;
@@ -234,7 +242,6 @@ LabelImage depth_clusters(const RgbdFrame& frame, const TableView& view, const M
   for (std::size_t j = 0; j < n; ++j)
     if (ws.label[j]) out.data[full(static_cast<int>(j))] = renumber[ws.label[j]];
   out.count = kept;
-  return out;
 }
 
 }  // namespace pilegrasp::perception

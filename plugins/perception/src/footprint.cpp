@@ -70,8 +70,12 @@ std::vector<DetectedObject> objects_from_labels(const RgbdFrame& frame, const Ta
                                                 const LabelImage& labels, const FootprintOptions& options) {
   const int w = frame.width(), h = frame.height();
   std::vector<SegmentStats> stats(static_cast<std::size_t>(labels.count) + 1);
-  for (int v = 0; v < h; ++v)
-    for (int u = 0; u < w; ++u) {
+  // Only the rectangle that holds labels (the whole image when it is not known).
+  const bool bounded = labels.bounds[2] >= 0 && labels.bounds[3] >= 0;
+  const int u0 = bounded ? labels.bounds[0] : 0, v0 = bounded ? labels.bounds[1] : 0;
+  const int u1 = bounded ? labels.bounds[0] + labels.bounds[2] : w, v1 = bounded ? labels.bounds[1] + labels.bounds[3] : h;
+  for (int v = v0; v < v1; ++v)
+    for (int u = u0; u < u1; ++u) {
       const std::size_t i = view.index(u, v);
       const int l = labels.data[i];
       if (l <= 0) continue;

@@ -40,7 +40,7 @@ cv::Mat table_colored(const RgbdFrame& frame, const TableColorModel& model) {
 
 void remove_small_components(cv::Mat& mask, int min_area) {
   if (min_area <= 1) return;
-  cv::Mat labels, stats, centroids;
+  thread_local cv::Mat labels, stats, centroids;  // reused: no page faults per frame
   const int n = cv::connectedComponentsWithStats(mask, labels, stats, centroids, 8, CV_32S);
   std::vector<std::uint8_t> keep(static_cast<std::size_t>(n), 0);
   for (int i = 1; i < n; ++i) keep[i] = stats.at<int>(i, cv::CC_STAT_AREA) >= min_area;
@@ -55,15 +55,24 @@ void remove_small_components(cv::Mat& mask, int min_area) {
 }  // namespace
 
 Mask extract_object_mask(const RgbdFrame& frame, const TableView& view, const ExtractionOptions& options) {
+  Mask out;
+  extract_object_mask(frame, view, options, out);
+  return out;
+}
+
+void extract_object_mask(const RgbdFrame& frame, const TableView& view, const ExtractionOptions& options, Mask& out) {
   const int w = frame.width(), h = frame.height();
-  cv::Mat mask(h, w, CV_8UC1, cv::Scalar(0));
+  out.width = w;
+  out.height = h;
+  out.data.resize(static_cast<std::size_t>(w) * h);  // every pixel is written below
+  cv::Mat mask = detail::mask_view(out);
   const auto lo = static_cast<float>(options.min_height), hi = static_cast<float>(options.max_height);
   for (int v = 0; v < h; ++v) {
     auto* m = mask.ptr<std::uint8_t>(v);
     for (int u = 0; u < w; ++u) {
       const std::size_t i = view.index(u, v);
       const float z = view.z[i];  // NaN for invalid depth: every comparison below is false
-      if (z > lo && z <= hi && options.workspace.contains(view.x[i], view.y[i])) m[u] = 255;
+      m[u] = (z > lo && z <= hi && options.workspace.contains(view.x[i], view.y[i])) ? 255 : 0;
     }
   }
   if (options.table_color.enabled) {
@@ -79,7 +88,6 @@ Mask extract_object_mask(const RgbdFrame& frame, const TableView& view, const Ex
     if (options.close_px > 0) cv::morphologyEx(part, part, cv::MORPH_CLOSE, detail::disc(options.close_px));
     remove_small_components(part, options.min_area_px);
   }
-  return detail::to_mask(mask);
 }
 
 TableColorModel learn_table_color(const RgbdFrame& empty_table, const Mask& table_mask, double sigmas) {

@@ -13,10 +13,22 @@ namespace pilegrasp::perception {
 namespace detail {
 
 cv::Rect nonzero_bounds(const cv::Mat& mask8, int margin) {
-  std::vector<cv::Point> pts;
-  cv::findNonZero(mask8, pts);
-  if (pts.empty()) return {};
-  cv::Rect r = cv::boundingRect(pts);
+  // A row scan (no point list): the first and last non-zero column of each row.
+  int x0 = mask8.cols, x1 = -1, y0 = -1, y1 = -1;
+  for (int v = 0; v < mask8.rows; ++v) {
+    const auto* row = mask8.ptr<std::uint8_t>(v);
+    int first = 0;
+    while (first < mask8.cols && !row[first]) ++first;
+    if (first == mask8.cols) continue;
+    int last = mask8.cols - 1;
+    while (!row[last]) --last;
+    x0 = std::min(x0, first);
+    x1 = std::max(x1, last);
+    if (y0 < 0) y0 = v;
+    y1 = v;
+  }
+  if (y0 < 0) return {};
+  cv::Rect r(x0, y0, x1 - x0 + 1, y1 - y0 + 1);
   r.x -= margin; r.y -= margin; r.width += 2 * margin; r.height += 2 * margin;
   return r & cv::Rect(0, 0, mask8.cols, mask8.rows);
 }
@@ -181,34 +193,45 @@ void merge_walls(cv::Mat& labels, const TableView& view, cv::Rect roi, double wa
 
 LabelImage watershed_segments(const RgbdFrame& frame, const TableView& view, const Mask& object_mask,
                               const WatershedOptions& options) {
-  const int w = frame.width(), h = frame.height();
   LabelImage out;
+  watershed_segments(frame, view, object_mask, options, out);
+  return out;
+}
+
+void watershed_segments(const RgbdFrame& frame, const TableView& view, const Mask& object_mask,
+                        const WatershedOptions& options, LabelImage& out) {
+  const int w = frame.width(), h = frame.height();
   out.width = w;
   out.height = h;
+  out.count = 0;
   out.data.assign(static_cast<std::size_t>(w) * h, 0);
   const cv::Mat full_mask = detail::mask_view(object_mask);
   const cv::Rect roi = detail::nonzero_bounds(full_mask, 2);
-  if (roi.empty()) return out;  // an all-black mask: no objects, a normal result
+  out.bounds = {roi.x, roi.y, roi.width, roi.height};
+  if (roi.empty()) return;  // an all-black mask: no objects, a normal result
 
+  // Scratch images of the mask's bounding rectangle, kept per thread: create() reuses them
+  // when the size repeats, so a frame costs no allocation or page fault here.
+  thread_local cv::Mat grey, height, edges, strength, dx, dy, core, dist, region, seeds, markers, comp, flood;
+  thread_local cv::Mat channels[3];
   const cv::Mat mask = full_mask(roi);
-  cv::Mat grey;
   cv::cvtColor(detail::color_view(frame)(roi), grey, cv::COLOR_RGB2GRAY);
-  cv::Mat height(roi.size(), CV_32FC1);
+  height.create(roi.size(), CV_32FC1);
   for (int v = 0; v < roi.height; ++v) {
     auto* hp = height.ptr<float>(v);
     for (int u = 0; u < roi.width; ++u) hp[u] = view.z[view.index(u + roi.x, v + roi.y)];
   }
 
   // Edges between objects: grey-level steps and height steps, only inside the mask.
-  cv::Mat edges(roi.size(), CV_8UC1, cv::Scalar(0));
+  edges.create(roi.size(), CV_8UC1);
+  edges.setTo(0);
   if (options.color_edge_threshold > 0) {
     // Largest Sobel response over the R, G and B channels: two objects of equal grey level but
     // different colour still have an edge between them.
-    cv::Mat channels[3];
     cv::split(detail::color_view(frame)(roi), channels);
-    cv::Mat strength(roi.size(), CV_16S, cv::Scalar(0));
+    strength.create(roi.size(), CV_16S);
+    strength.setTo(0);
     for (const auto& ch : channels) {
-      cv::Mat dx, dy;
       cv::Sobel(ch, dx, CV_16S, 1, 0, 3);
       cv::Sobel(ch, dy, CV_16S, 0, 1, 3);
       for (int v = 0; v < roi.height; ++v) {
@@ -241,13 +264,11 @@ LabelImage watershed_segments(const RgbdFrame& frame, const TableView& view, con
       }
     }
   }
-  cv::Mat core = mask.clone();
+  mask.copyTo(core);
   core.setTo(0, edges);
 
   // Markers: the cores of each edge-free region (distance-transform peaks).
-  cv::Mat dist;
   cv::distanceTransform(core, dist, cv::DIST_L2, 3);
-  cv::Mat region;
   const int n_regions = cv::connectedComponents(core, region, 8, CV_32S);
   std::vector<float> region_max(static_cast<std::size_t>(n_regions), 0.0f);
   for (int v = 0; v < roi.height; ++v) {
@@ -255,7 +276,8 @@ LabelImage watershed_segments(const RgbdFrame& frame, const TableView& view, con
     const float* d = dist.ptr<float>(v);
     for (int u = 0; u < roi.width; ++u) region_max[r[u]] = std::max(region_max[r[u]], d[u]);
   }
-  cv::Mat seeds(roi.size(), CV_8UC1, cv::Scalar(0));
+  seeds.create(roi.size(), CV_8UC1);
+  seeds.setTo(0);
   const auto ratio = static_cast<float>(options.marker_distance_ratio);
   const auto min_dist = static_cast<float>(options.min_marker_distance_px);
   for (int v = 0; v < roi.height; ++v) {
@@ -265,10 +287,8 @@ LabelImage watershed_segments(const RgbdFrame& frame, const TableView& view, con
     for (int u = 0; u < roi.width; ++u)
       if (r[u] > 0 && region_max[r[u]] >= min_dist && d[u] >= std::max(ratio * region_max[r[u]], min_dist)) s[u] = 255;
   }
-  cv::Mat markers;
   int n_markers = cv::connectedComponents(seeds, markers, 8, CV_32S) - 1;
   // A mask component without any marker (thin, or all edge) becomes one marker of its own.
-  cv::Mat comp;
   const int n_comp = cv::connectedComponents(mask, comp, 8, CV_32S);
   std::vector<int> comp_marker(static_cast<std::size_t>(n_comp), 0);
   for (int v = 0; v < roi.height; ++v) {
@@ -283,7 +303,7 @@ LabelImage watershed_segments(const RgbdFrame& frame, const TableView& view, con
 
   // Flooding image: grey level, height, and a channel that makes leaving the mask the most
   // expensive step, so the background marker never floods object pixels.
-  cv::Mat flood(roi.size(), CV_8UC3);
+  flood.create(roi.size(), CV_8UC3);
   const auto gain = static_cast<float>(options.depth_gain);
   for (int v = 0; v < roi.height; ++v) {
     const auto* g = grey.ptr<std::uint8_t>(v);
@@ -335,7 +355,6 @@ LabelImage watershed_segments(const RgbdFrame& frame, const TableView& view, con
   out.count = detail::merge_small_and_renumber(markers, options.min_segment_area_px);
   cv::Mat dst = detail::label_view(out)(roi);
   markers.copyTo(dst);
-  return out;
 }
 
 }  // namespace pilegrasp::perception

@@ -6,6 +6,8 @@
 
 #include <Eigen/Core>
 
+#include <array>
+
 #include <cstdint>
 #include <limits>
 #include <optional>
@@ -103,6 +105,8 @@ struct ExtractionOptions {
 
 /// 255 where an object is. Pixels without valid depth are never objects before the closing.
 Mask extract_object_mask(const RgbdFrame& frame, const TableView& view, const ExtractionOptions& options);
+/// The same into `out`, reusing its buffer (the segmenters keep one per thread).
+void extract_object_mask(const RgbdFrame& frame, const TableView& view, const ExtractionOptions& options, Mask& out);
 
 // ---------------------------------------------------------------------------------------------
 // Segmentation into labels
@@ -113,6 +117,8 @@ struct LabelImage {
   int width = 0, height = 0;
   std::vector<std::int32_t> data;
   int count = 0;
+  /// Rectangle holding every non-zero label (x, y, width, height; width < 0 = the whole image).
+  std::array<int, 4> bounds{0, 0, -1, -1};
 };
 
 struct WatershedOptions {
@@ -139,6 +145,9 @@ struct WatershedOptions {
 
 LabelImage watershed_segments(const RgbdFrame& frame, const TableView& view, const Mask& object_mask,
                               const WatershedOptions& options);
+/// The same into `out`, reusing its buffer; scratch images are kept per thread.
+void watershed_segments(const RgbdFrame& frame, const TableView& view, const Mask& object_mask,
+                        const WatershedOptions& options, LabelImage& out);
 
 struct ClusterOptions {
   double tolerance = 0.01;          ///< m, max 3-D distance between neighbouring pixels of a cluster
@@ -162,6 +171,8 @@ struct ClusterOptions {
 /// pixels are clustered, then the edge pixels join the cluster they touch in 3-D.
 LabelImage depth_clusters(const RgbdFrame& frame, const TableView& view, const Mask& object_mask,
                           const ClusterOptions& options);
+void depth_clusters(const RgbdFrame& frame, const TableView& view, const Mask& object_mask,
+                    const ClusterOptions& options, LabelImage& out);
 
 // ---------------------------------------------------------------------------------------------
 // Segments -> objects
