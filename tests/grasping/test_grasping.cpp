@@ -2,6 +2,7 @@
 // filters and the interference ranking. Objects are built directly as DetectedObject values.
 #include <catch2/catch.hpp>
 #include <pilegrasp/grasping/grasping.hpp>
+#include <pilegrasp/grasping/reference.hpp>
 #include <pilegrasp/config.hpp>
 #include <pilegrasp/loader.hpp>
 #include <pilegrasp/status.hpp>
@@ -10,6 +11,9 @@
 #include <cmath>
 #include <numbers>
 #include <string>
+
+// The benchmark's 11-object pile (shared so the equivalence test runs on what is timed).
+#include "../../plugins/grasping/bench/pile_scene.hpp"
 
 using namespace pilegrasp;
 namespace g = pilegrasp::grasping;
@@ -492,4 +496,48 @@ TEST_CASE("the plugin library exports every step and runs them through the inter
   CHECK(std::any_of(hyps.begin(), hyps.end(), [](const GraspHypothesis& h) {
     return h.rejected_reason.rfind("finger_collision:", 0) == 0;
   }));
+}
+
+TEST_CASE("the optimised interference ranking equals the straightforward one on the benchmark pile") {
+  // The public ranker skips GEOS queries by envelope bounds on boundary chunks; the reference
+  // asks GEOS for every candidate pad and object. Both compare the same segment pairs, so
+  // they agree to rounding: 1e-9 m is ~1e7 ulps of 0.1 m, far above any rounding difference
+  // and far below any geometric one (5 mm sampling).
+  const Scene pile = g::bench::pile_scene();
+  for (const double cap : {0.1, 0.02, 0.005}) {
+    for (const double depth : {0.02, 0.035}) {
+      INFO("max_clearance_score " << cap << ", grasp_depth " << depth);
+      g::ParallelLinesOptions sampling;
+      sampling.grasp_depth = depth;
+      auto fast = sample_all(pile, sampling);
+      g::apply_stroke_filter(pile.gripper, fast);
+      g::apply_finger_collision_filter(pile, fast);
+      auto slow = fast;
+      const g::InterferenceOptions options{.max_clearance_score = cap};
+      const ObjectRanking a = g::rank_by_interference(pile, fast, options);
+      const ObjectRanking b = g::detail::rank_by_interference_reference(pile, slow, options);
+      REQUIRE(fast.size() == slow.size());
+      int scored = 0, below_cap = 0, negative = 0, mismatched = 0;
+      for (std::size_t i = 0; i < fast.size(); ++i) {
+        const double x = fast[i].interference_score, y = slow[i].interference_score;
+        if (std::isnan(x) || std::isnan(y)) {
+          mismatched += std::isnan(x) != std::isnan(y);
+          continue;
+        }
+        ++scored;
+        below_cap += y < cap;
+        negative += y < 0;
+        mismatched += !(std::abs(x - y) <= kTol);
+      }
+      CHECK(mismatched == 0);
+      CHECK(scored > 2000);
+      CHECK(below_cap > 0);
+      if (cap == 0.1) CHECK(negative > 0);
+      CHECK(a.interference == b.interference);
+      CHECK(a.order == b.order);
+      REQUIRE(a.global_scores.size() == b.global_scores.size());
+      for (std::size_t i = 0; i < a.global_scores.size(); ++i)
+        CHECK(a.global_scores[i] == Approx(b.global_scores[i]).margin(11 * kTol));
+    }
+  }
 }

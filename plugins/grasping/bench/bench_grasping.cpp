@@ -3,6 +3,7 @@
 
 #include <benchmark/benchmark.h>
 #include <pilegrasp/grasping/grasping.hpp>
+#include <pilegrasp/grasping/reference.hpp>
 
 namespace {
 
@@ -65,6 +66,18 @@ void BM_Interference(benchmark::State& state) {
   count(state, h);
 }
 
+// The unoptimised path (one GEOS query per candidate pad and object), for the speed-up ratio.
+void BM_InterferenceReference(benchmark::State& state) {
+  const Scene scene = g::bench::pile_scene();
+  auto h = sample(scene);
+  filter(scene, h);
+  for (auto _ : state) {
+    ObjectRanking r = g::detail::rank_by_interference_reference(scene, h);
+    benchmark::DoNotOptimize(r.order.data());
+  }
+  count(state, h);
+}
+
 // Args: line spacing in mm, angle step in degrees (the defaults are 5 mm and 10 deg).
 void BM_SampleFilterInterference(benchmark::State& state) {
   const Scene scene = g::bench::pile_scene();
@@ -86,5 +99,6 @@ void BM_SampleFilterInterference(benchmark::State& state) {
 BENCHMARK(BM_Sample)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Filters)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Interference)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_InterferenceReference)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_SampleFilterInterference)->Args({5, 10})->Args({10, 20})->Unit(benchmark::kMillisecond);
 BENCHMARK_MAIN();

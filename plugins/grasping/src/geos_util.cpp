@@ -157,6 +157,33 @@ ObjectShape make_object_shape(const Geos& geos, const DetectedObject& object) {
       !GEOSGeom_getXMax_r(h, shape.polygon.get(), &shape.bounds.xmax) ||
       !GEOSGeom_getYMax_r(h, shape.polygon.get(), &shape.bounds.ymax))
     geos.fail("GEOSGeom_getXMin/YMin/XMax/YMax");
+  // Boundary chunks: each ring of the (valid) boundary cut into runs of kChunkSegments.
+  const int rings = GEOSGetNumGeometries_r(h, shape.boundary.get());
+  if (rings < 0) geos.fail("GEOSGetNumGeometries");
+  std::vector<double> xy;
+  for (int r = 0; r < rings; ++r) {
+    const GEOSGeometry* ring = GEOSGetGeometryN_r(h, shape.boundary.get(), r);
+    const GEOSCoordSequence* seq = ring ? GEOSGeom_getCoordSeq_r(h, ring) : nullptr;
+    unsigned int n = 0;
+    if (!seq || !GEOSCoordSeq_getSize_r(h, seq, &n)) geos.fail("GEOSGeom_getCoordSeq");
+    if (n < 2) continue;
+    xy.resize(2 * static_cast<std::size_t>(n));
+    if (!GEOSCoordSeq_copyToBuffer_r(h, seq, xy.data(), 0, 0)) geos.fail("GEOSCoordSeq_copyToBuffer");
+    for (unsigned int first = 0; first + 1 < n; first += kChunkSegments) {
+      const unsigned int last = std::min(n - 1, first + kChunkSegments);  // shares a vertex with the next chunk
+      BoundaryChunk chunk;
+      chunk.bounds = Bounds{INFINITY, INFINITY, -INFINITY, -INFINITY};
+      for (unsigned int i = first; i <= last; ++i) {
+        const double x = xy[2 * i], y = xy[2 * i + 1];
+        chunk.bounds.xmin = std::min(chunk.bounds.xmin, x); chunk.bounds.xmax = std::max(chunk.bounds.xmax, x);
+        chunk.bounds.ymin = std::min(chunk.bounds.ymin, y); chunk.bounds.ymax = std::max(chunk.bounds.ymax, y);
+      }
+      GEOSCoordSequence* part = GEOSCoordSeq_copyFromBuffer_r(h, xy.data() + 2 * first, last - first + 1, 0, 0);
+      if (!part) geos.fail("GEOSCoordSeq_copyFromBuffer");
+      chunk.line = geos.own(GEOSGeom_createLineString_r(h, part), "GEOSGeom_createLineString");
+      shape.chunks.push_back(std::move(chunk));
+    }
+  }
   return shape;
 }
 
@@ -208,6 +235,41 @@ GeometryPtr pad_geometry(const Geos& geos, const Polygon2d& footprint) {
   GEOSGeometry* shell = GEOSGeom_createLinearRing_r(geos.handle(), seq);
   if (!shell) geos.fail("GEOSGeom_createLinearRing");
   return geos.own(GEOSGeom_createPolygon_r(geos.handle(), shell, nullptr, 0), "GEOSGeom_createPolygon");
+}
+
+GeometryPtr pad_outline(const Geos& geos, const Polygon2d& footprint) {
+  double xy[10];
+  for (std::size_t i = 0; i < 5; ++i) {
+    xy[2 * i] = footprint[i % 4].x();
+    xy[2 * i + 1] = footprint[i % 4].y();
+  }
+  GEOSCoordSequence* seq = GEOSCoordSeq_copyFromBuffer_r(geos.handle(), xy, 5, 0, 0);
+  if (!seq) geos.fail("GEOSCoordSeq_copyFromBuffer");
+  return geos.own(GEOSGeom_createLineString_r(geos.handle(), seq), "GEOSGeom_createLineString");
+}
+
+double outside_distance(const Geos& geos, const GEOSGeometry* outline, const Bounds& pad_bounds,
+                        const ObjectShape& object, double upper) {
+  // Envelope gaps first (a lower bound on each chunk's distance), then GEOS on the chunks in
+  // increasing-gap order until the next gap cannot beat the best distance.
+  constexpr std::size_t kStack = 64;
+  std::pair<double, std::size_t> stack_buf[kStack];
+  std::vector<std::pair<double, std::size_t>> heap_buf;
+  std::pair<double, std::size_t>* order = stack_buf;
+  if (object.chunks.size() > kStack) {
+    heap_buf.resize(object.chunks.size());
+    order = heap_buf.data();
+  }
+  std::size_t m = 0;
+  for (std::size_t c = 0; c < object.chunks.size(); ++c) {
+    const double gap = Bounds::gap(pad_bounds, object.chunks[c].bounds);
+    if (gap < upper) order[m++] = {gap, c};
+  }
+  std::sort(order, order + m);
+  double best = upper;
+  for (std::size_t k = 0; k < m && order[k].first < best; ++k)
+    best = std::min(best, geos.distance(outline, object.chunks[order[k].second].line.get()));
+  return best;
 }
 
 namespace {

@@ -75,6 +75,16 @@ struct Bounds {
   static Bounds of(const Polygon2d& p);
 };
 
+/// A run of consecutive boundary segments (at most kChunkSegments) as its own GEOS
+/// LineString with its envelope: the exact pad distance to an object is the smallest GEOS
+/// distance to its chunks, and only chunks whose envelope is nearer than the best distance
+/// so far need a GEOS query.
+struct BoundaryChunk {
+  GeometryPtr line;
+  Bounds bounds;
+};
+inline constexpr int kChunkSegments = 6;
+
 /// An object's polygon prepared for repeated distance / overlap queries.
 struct ObjectShape {
   int id = 0;
@@ -84,6 +94,7 @@ struct ObjectShape {
   GeometryPtr boundary;         ///< rings as lines, for point depths and outside distances
   PreparedPtr prepared_boundary;
   Bounds bounds;
+  std::vector<BoundaryChunk> chunks;  ///< the boundary's rings cut into short runs
 };
 
 ObjectShape make_object_shape(const Geos& geos, const DetectedObject& object);
@@ -129,5 +140,16 @@ class PadDistance {
 };
 
 GeometryPtr pad_geometry(const Geos& geos, const Polygon2d& footprint);
+/// The pad's outline as a closed LineString (for facet distances to boundary chunks).
+GeometryPtr pad_outline(const Geos& geos, const Polygon2d& footprint);
+
+/// GEOS distance between a pad and an object it does not overlap, or `upper` when the
+/// object is not nearer than `upper`: the smallest GEOS distance between the pad's outline
+/// and the object's boundary chunks, visited nearest envelope first and skipping every chunk
+/// whose envelope gap is already >= the best distance found. Equals the distance to the
+/// object's whole boundary (GEOS compares the same segment pairs), so it equals the
+/// unoptimised GEOSPreparedDistance on the prepared boundary.
+double outside_distance(const Geos& geos, const GEOSGeometry* pad_outline, const Bounds& pad_bounds,
+                        const ObjectShape& object, double upper);
 
 }  // namespace pilegrasp::grasping::detail

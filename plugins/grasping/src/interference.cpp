@@ -2,6 +2,7 @@
 #include "geos_util.hpp"
 
 #include <pilegrasp/grasping/grasping.hpp>
+#include <pilegrasp/grasping/reference.hpp>
 #include <pilegrasp/status.hpp>
 
 #include <algorithm>
@@ -28,8 +29,11 @@ double object_distance(const DetectedObject& a, const DetectedObject& b) {
   return geos.distance(sa.prepared.get(), sb.polygon.get());
 }
 
-ObjectRanking rank_by_interference(const Scene& scene, std::vector<GraspHypothesis>& hypotheses,
-                                   const InterferenceOptions& options) {
+namespace {
+
+/// Hypothesis scores: the two search variants share everything but the per-pad query.
+ObjectRanking rank(const Scene& scene, std::vector<GraspHypothesis>& hypotheses, const InterferenceOptions& options,
+                   bool optimised) {
   if (!(options.max_clearance_score > 0))
     throw InputError("interference: max_clearance_score must be > 0, is " + std::to_string(options.max_clearance_score));
   const GripperDescription& gripper = scene.gripper;
@@ -58,6 +62,11 @@ ObjectRanking rank_by_interference(const Scene& scene, std::vector<GraspHypothes
   std::vector<int> score_count(n, 0);
   std::vector<double> grasp_height(n, 0.0);  // table level when an object has no hypothesis
   std::vector<bool> height_known(n, false);
+  struct ChunkCandidate {
+    double gap;  ///< envelope gap: a lower bound on the chunk's distance to the pad
+    std::size_t object, chunk;
+  };
+  std::vector<ChunkCandidate> chunk_queue;
   for (auto& g : hypotheses) {
     const std::size_t row = shapes.row(g.object_id, "interference", g.index_in_object);
     if (!height_known[row]) {
@@ -75,15 +84,51 @@ ObjectRanking rank_by_interference(const Scene& scene, std::vector<GraspHypothes
       const Polygon2d& footprint = pads.footprints[static_cast<std::size_t>(f)];
       const detail::Bounds pad_bounds = detail::Bounds::of(footprint);
       detail::GeometryPtr pad;  // built only when some object is near enough to matter
+      if (!optimised) {
+        for (const std::size_t j : by_gap[row]) {
+          const detail::ObjectShape& s = shapes.shapes[j];
+          // The pad lies within `reach` of object `row`, so it is at least gap - reach from j.
+          if (shapes.gap[row][j] - reach >= best.score) break;
+          if (!(s.top_height > bottom_z)) continue;  // below the fingers: cannot be hit
+          if (detail::Bounds::gap(pad_bounds, s.bounds) >= best.score) continue;
+          if (!pad) pad = detail::pad_geometry(geos, footprint);
+          const double d = pad_distance.signed_distance(pad.get(), footprint, g.yaw_rad, j);
+          if (d < best.score) best = PadInterference{d, s.id};
+        }
+        continue;
+      }
+      // Optimised: the same objects, but overlaps are tested only where the envelopes meet,
+      // and the outside distance is the smallest GEOS distance to the objects' boundary
+      // chunks, visited nearest envelope first across all objects, stopping at the first
+      // envelope gap that cannot beat the best score.
+      chunk_queue.clear();
       for (const std::size_t j : by_gap[row]) {
         const detail::ObjectShape& s = shapes.shapes[j];
-        // The pad lies within `reach` of object `row`, so it is at least gap - reach from j.
         if (shapes.gap[row][j] - reach >= best.score) break;
-        if (!(s.top_height > bottom_z)) continue;  // below the fingers: cannot be hit
-        if (detail::Bounds::gap(pad_bounds, s.bounds) >= best.score) continue;
-        if (!pad) pad = detail::pad_geometry(geos, footprint);
-        const double d = pad_distance.signed_distance(pad.get(), footprint, g.yaw_rad, j);
-        if (d < best.score) best = PadInterference{d, s.id};
+        if (!(s.top_height > bottom_z)) continue;
+        const double box_gap = detail::Bounds::gap(pad_bounds, s.bounds);
+        if (box_gap >= best.score) continue;
+        if (box_gap == 0) {
+          if (!pad) pad = detail::pad_geometry(geos, footprint);
+          if (geos.intersects(s.prepared.get(), pad.get())) {
+            const double d = pad_distance.signed_distance(pad.get(), footprint, g.yaw_rad, j);
+            if (d < best.score) best = PadInterference{d, s.id};
+            continue;
+          }
+        }
+        for (std::size_t c = 0; c < s.chunks.size(); ++c) {
+          const double chunk_gap = detail::Bounds::gap(pad_bounds, s.chunks[c].bounds);
+          if (chunk_gap < best.score) chunk_queue.push_back({chunk_gap, j, c});
+        }
+      }
+      if (chunk_queue.empty()) continue;
+      std::sort(chunk_queue.begin(), chunk_queue.end(),
+                [](const ChunkCandidate& l, const ChunkCandidate& r) { return l.gap < r.gap; });
+      detail::GeometryPtr outline = detail::pad_outline(geos, footprint);
+      for (const ChunkCandidate& q : chunk_queue) {
+        if (q.gap >= best.score) break;
+        const double d = geos.distance(outline.get(), shapes.shapes[q.object].chunks[q.chunk].line.get());
+        if (d < best.score) best = PadInterference{d, shapes.shapes[q.object].id};
       }
     }
     g.interference_score = best.score;
@@ -124,5 +169,19 @@ ObjectRanking rank_by_interference(const Scene& scene, std::vector<GraspHypothes
   for (std::size_t r : rows) ranking.order.push_back(scene.objects[r].id);
   return ranking;
 }
+
+}  // namespace
+
+ObjectRanking rank_by_interference(const Scene& scene, std::vector<GraspHypothesis>& hypotheses,
+                                   const InterferenceOptions& options) {
+  return rank(scene, hypotheses, options, true);
+}
+
+namespace detail {
+ObjectRanking rank_by_interference_reference(const Scene& scene, std::vector<GraspHypothesis>& hypotheses,
+                                             const InterferenceOptions& options) {
+  return rank(scene, hypotheses, options, false);
+}
+}  // namespace detail
 
 }  // namespace pilegrasp::grasping
