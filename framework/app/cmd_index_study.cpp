@@ -504,6 +504,25 @@ int run_study(const StudyOptions& o, const GlobalOptions& globals) {
     for (int k = 0; k < 6; ++k) d[k] = gauss(dir_rng);
     s.probe.directions.push_back(d.normalized());
   }
+  // Index and physics must describe the same gripper: the probe squeezes with study.grip_force
+  // (0: the gripper description's max_grip_force) on pads with the description's friction and
+  // torsional friction (MuJoCo condim-4 coefficients, both per newton of normal force, the
+  // torsional one in m like the index's mu_n). An index configured otherwise is an error.
+  const GripperDescription& described = *host.config.gripper;
+  const double physics_force = s.probe.grip_force_n > 0 ? s.probe.grip_force_n : described.max_grip_force;
+  for (const auto& [name, sel] : section->second) {
+    const std::pair<const char*, double> expected[] = {{"max_grip_force", physics_force},
+                                                       {"friction_coefficient", described.friction_coefficient},
+                                                       {"moment_friction_coefficient", described.moment_friction_coefficient}};
+    for (const auto& [key, value] : expected) {
+      if (!sel.params.has(key)) continue;
+      const double configured = sel.params.get_double(key);
+      if (std::abs(configured - value) > 1e-9 * std::max(1.0, std::abs(value)))
+        throw ConfigError(o.config, "quality.indices." + name + ".params." + key + " = " + std::to_string(configured) +
+                                        " but the simulated grasp uses " + std::to_string(value) +
+                                        " (study.grip_force / gripper description): index and physics must match");
+    }
+  }
   if (o.grasps < 1) throw InputError("--grasps must be >= 1");
   const int jobs = std::clamp(o.jobs, 1, 16);
   const int placements = (o.grasps + s.grasps_per_object - 1) / s.grasps_per_object;

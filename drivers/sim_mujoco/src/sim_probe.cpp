@@ -238,7 +238,7 @@ ProbeDirectionResult SimCell::ramp_disturbance(int object, const Eigen::Matrix<d
   mjData* d = w.d;
   const int body = w.object_body[static_cast<std::size_t>(object)];
   // The pads' frame: hand orientation, origin at the midpoint of the two pads. Motion of the
-  // object in this frame is slip (the pads themselves may move together along the closing axis).
+  // object in this frame is slip.
   std::vector<int> pads;
   for (int g = 0; g < m->ngeom; ++g) {
     const char* name = mj_id2name(m, mjOBJ_GEOM, g);
@@ -267,6 +267,32 @@ ProbeDirectionResult SimCell::ramp_disturbance(int object, const Eigen::Matrix<d
     }
     return n;
   };
+  // Stalled fingers hold their position. The simulated pads are two independent sliders whose
+  // actuators saturate at the grip force, so at the set force they have no headroom: any load
+  // along the closing axis shoves the object and both pads sideways, the pad force regulation
+  // chatters (measured: pad normal forces swinging 50-210 N at 200 N set force) and the object
+  // rattles by > 2 mm against the pads at 7-17 N. The 2F-85's fingers are one linkage-coupled
+  // mechanism, which such a load cannot move sideways. So for the ramp each pad's opening travel
+  // is stopped 0.1 mm behind its stalled position (a stiff joint-limit constraint, restored
+  // afterwards); closing, i.e. the force regulation, stays free.
+  constexpr double kPadLockBacklash = 1e-4;  // m: below the 2 mm slip distance by 20x
+  struct PadLock {
+    int joint = -1;
+    mjtNum range_low = 0, solref[2] = {0, 0};
+  };
+  std::vector<PadLock> locks;
+  for (int k = 0; k < 2; ++k) {
+    if (w.pad_dof[k] < 0) continue;  // the menagerie hand has its own linkage
+    PadLock lock;
+    lock.joint = m->dof_jntid[w.pad_dof[k]];
+    lock.range_low = m->jnt_range[2 * lock.joint];
+    lock.solref[0] = m->jnt_solref[mjNREF * lock.joint];
+    lock.solref[1] = m->jnt_solref[mjNREF * lock.joint + 1];
+    m->jnt_range[2 * lock.joint] = std::max(lock.range_low, d->qpos[w.pad_qpos[k]] - kPadLockBacklash);
+    m->jnt_solref[mjNREF * lock.joint] = 0.004;  // as stiff as the pad contacts (notes §3)
+    m->jnt_solref[mjNREF * lock.joint + 1] = 1.0;
+    locks.push_back(lock);
+  }
   const Eigen::Matrix<double, 6, 1> u = direction.normalized();
   const Eigen::Isometry3d start = relative();
   const double dt = m->opt.timestep;
@@ -281,6 +307,11 @@ ProbeDirectionResult SimCell::ramp_disturbance(int object, const Eigen::Matrix<d
     const double moved = (now.translation() - start.translation()).norm();
     const double turned = Eigen::AngleAxisd(start.linear().transpose() * now.linear()).angle();
     r.slip_distance_m = moved;
+    // Slip: relative motion beyond the thresholds (study: 2 mm, 2 deg). The elastic give of a
+    // held pinch (soft contacts, pad lock) is far smaller: measured <= 0.02 mm and <= 0.005 deg
+    // up to 99 % of the friction limit along the pad face and about the grasp axis, and
+    // 0.3-0.6 mm at 500 N along the locked closing axis. Past the limit the object accelerates
+    // with the excess load, so crossing 2 mm adds only ~1-2 % ramp overshoot.
     if (moved > o.slip_distance_m || turned > o.slip_angle_rad) {
       r.magnitude_n = magnitude;
       r.dropped = pad_contacts() == 0;
@@ -293,6 +324,11 @@ ProbeDirectionResult SimCell::ramp_disturbance(int object, const Eigen::Matrix<d
     }
   }
   for (int k = 0; k < 6; ++k) xfrc[k] = 0;
+  for (const PadLock& lock : locks) {
+    m->jnt_range[2 * lock.joint] = lock.range_low;
+    m->jnt_solref[mjNREF * lock.joint] = lock.solref[0];
+    m->jnt_solref[mjNREF * lock.joint + 1] = lock.solref[1];
+  }
   return r;
 }
 
