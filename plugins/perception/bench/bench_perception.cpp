@@ -33,6 +33,21 @@ void BM_TableWatershed(benchmark::State& state) {
 }
 BENCHMARK(BM_TableWatershed)->Unit(benchmark::kMillisecond)->Repetitions(5)->ReportAggregatesOnly(true);
 
+// As the pick loop calls it: the previous frame's objects (kept for change detection) are still
+// alive while the next frame is segmented, so their freed masks are reused by the heap instead
+// of being returned to the kernel and faulted in again.
+void BM_TableWatershedPreviousKept(benchmark::State& state) {
+  const auto& frame = pile_frame();
+  pp::TableWatershedOptions o;
+  std::vector<pilegrasp::DetectedObject> previous = pp::segment_table_watershed(frame, o);
+  for (auto _ : state) {
+    auto objects = pp::segment_table_watershed(frame, o);
+    benchmark::DoNotOptimize(objects);
+    previous = std::move(objects);
+  }
+}
+BENCHMARK(BM_TableWatershedPreviousKept)->Unit(benchmark::kMillisecond)->Repetitions(5)->ReportAggregatesOnly(true);
+
 void BM_TableWatershedFittedPlane(benchmark::State& state) {
   auto frame = pile_frame();
   frame.has_camera_to_table = false;
