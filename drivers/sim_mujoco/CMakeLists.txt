@@ -14,9 +14,17 @@ find_package(Threads REQUIRED)
 
 pilegrasp_add_algorithm_library(pilegrasp_sim
   SOURCES src/ur5_kinematics.cpp src/objects.cpp src/mesh_io.cpp src/world_builder.cpp
-          src/sim_cell.cpp src/sim_probe.cpp src/renderer.cpp src/kinect_noise.cpp src/fakenect.cpp src/sim_devices.cpp
+          src/sim_cell.cpp src/sim_probe.cpp src/renderer.cpp src/kinect_noise.cpp src/fakenect.cpp src/sim_devices.cpp src/menagerie.cpp
   PRIVATE_LIBS ${_pilegrasp_mujoco} Threads::Threads
   INCLUDE ${CMAKE_CURRENT_SOURCE_DIR}/include)
+
+# Default location of the optional menagerie 2F-85 (third-party data, never copied into the repo).
+if(DEFINED PILEGRASP_SHARED_DATA_DIR)
+  set(_pilegrasp_sim_shared "${PILEGRASP_SHARED_DATA_DIR}")
+else()
+  set(_pilegrasp_sim_shared "${CMAKE_SOURCE_DIR}/../shared/data")
+endif()
+target_compile_definitions(pilegrasp_sim PRIVATE PILEGRASP_SIM_SHARED_DATA_DIR="${_pilegrasp_sim_shared}")
 
 pilegrasp_add_plugin(pilegrasp_sim_plugins SOURCES plugin/shim.cpp LIBS pilegrasp_sim)
 

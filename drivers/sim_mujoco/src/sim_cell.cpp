@@ -152,18 +152,33 @@ Status SimCell::do_reset(std::uint64_t seed) {
   return Status::success();
 }
 
-void SimCell::set_gripper_description(const GripperDescription& g) {
-  const bool same = g.max_stroke == gripper_.max_stroke && g.min_stroke == gripper_.min_stroke &&
+std::string default_menagerie_2f85_path() {
+  return std::string(PILEGRASP_SIM_SHARED_DATA_DIR) + "/meshes/robotiq_2f85/robotiq_2f85/2f85.xml";
+}
+
+void SimCell::set_gripper_description(const GripperDescription& g) { set_hand(g, hand_model_); }
+
+void SimCell::set_hand(const GripperDescription& g, const HandModelSettings& model) {
+  const bool same = model == hand_model_ && g.max_stroke == gripper_.max_stroke && g.min_stroke == gripper_.min_stroke &&
                     g.finger_width == gripper_.finger_width && g.finger_thickness == gripper_.finger_thickness &&
                     g.finger_depth == gripper_.finger_depth && g.friction_coefficient == gripper_.friction_coefficient &&
                     g.moment_friction_coefficient == gripper_.moment_friction_coefficient &&
                     g.max_grip_force == gripper_.max_grip_force;
+  const GripperDescription old_gripper = gripper_;
+  const HandModelSettings old_model = hand_model_;
   gripper_ = g;
+  hand_model_ = model;
   if (same || !world_) return;
-  if (!scene_.empty()) {
-    load_scene(scene_, 0.3);
-  } else if (pile_seed_) {
-    build_pile(*pile_seed_);
+  try {
+    if (!scene_.empty()) {
+      load_scene(scene_, 0.3);
+    } else if (pile_seed_) {
+      build_pile(*pile_seed_);
+    }
+  } catch (...) {
+    gripper_ = old_gripper;  // keep the cell consistent with the world it still has
+    hand_model_ = old_model;
+    throw;
   }
 }
 
@@ -243,6 +258,7 @@ void SimCell::rebuild(const std::vector<ObjectSpec>& objects, const std::vector<
   layout.drop_box = with_drop_box;
   layout.drop_centre = drop_centre;
   layout.drop_wall_height = drop_wall_height;
+  layout.hand = hand_model_;
   const std::string xml = build_world_xml(settings_, gripper_, layout);
   world_ = compile_world(xml, settings_, gripper_, layout);
   const JointVector nominal{0.0, -kPi / 2, kPi / 2, -kPi / 2, -kPi / 2, 0.0};
@@ -254,7 +270,15 @@ void SimCell::physics_step() {
   mjModel* m = w.m;
   mjData* d = w.d;
   const double dt = m->opt.timestep;
-  for (int k = 0; k < 2; ++k) {
+  if (w.menagerie) {
+    // The 2F-85's own position servo on the tendon; the squeeze is its force limit (the Robotiq
+    // regulates force the same way: the fingers stall on the object at the set force).
+    w.ctrl_ref += std::clamp(w.ctrl_target - w.ctrl_ref, -w.ctrl_rate * dt, w.ctrl_rate * dt);
+    d->ctrl[w.menagerie_act] = w.ctrl_ref;
+    m->actuator_forcerange[2 * w.menagerie_act] = -std::max(w.grip_force, 20.0) / kMenagerieNewtonsPerForcerange;
+    m->actuator_forcerange[2 * w.menagerie_act + 1] = w.grip_force / kMenagerieNewtonsPerForcerange;
+  }
+  for (int k = 0; k < 2 && !w.menagerie; ++k) {
     const double q = d->qpos[w.pad_qpos[k]], qd = d->qvel[w.pad_dof[k]];
     const double stepsize = w.pad_speed * dt;
     w.pad_ref[k] += std::clamp(w.pad_target[k] - w.pad_ref[k], -stepsize, stepsize);
@@ -545,12 +569,28 @@ Status SimCell::gripper_move(double width, double speed, double force) {
     w.lifted_last = held_objects();
     w.grasp_active = false;
   }
-  // Pad speed capped at 0.1 m/s: faster pads tunnel through thin convex meshes (notes §3).
-  w.pad_speed = std::clamp(speed / 2, 0.005, 0.1);
   w.grip_force = std::clamp(force, 0.0, gripper_.max_grip_force);
-  w.pad_target[0] = w.pad_target[1] = target;
   const double dt = w.m->opt.timestep;
   int still = 0;
+  if (w.menagerie) {
+    // Robotiq position request 0 (open) .. 255 (shut), linear in the pad gap over the model's
+    // own stroke (measured 85.1 / 65.5 / 43.7 / 20.5 / 0.1 mm at 0 / 64 / 128 / 192 / 255,
+    // notes §1); the ramp follows the requested speed, at most the 2F-85's 150 mm/s.
+    w.ctrl_target = std::clamp(255.0 * (w.open_gap - width) / w.open_gap, 0.0, 255.0);
+    w.ctrl_rate = 255.0 * std::clamp(speed, 0.01, 0.15) / w.open_gap;
+    for (int i = 0; i < static_cast<int>(4.0 / dt); ++i) {
+      physics_step();
+      const bool stalled = w.ctrl_ref == w.ctrl_target && std::abs(w.d->qvel[w.driver_dof[0]]) < 5e-3 &&
+                           std::abs(w.d->qvel[w.driver_dof[1]]) < 5e-3;
+      still = stalled ? still + 1 : 0;
+      if (still * dt > 0.05) break;
+    }
+    if (!closing) w.m->opt.noslip_iterations = 0;
+    return Status::success();
+  }
+  // Pad speed capped at 0.1 m/s: faster pads tunnel through thin convex meshes (notes §3).
+  w.pad_speed = std::clamp(speed / 2, 0.005, 0.1);
+  w.pad_target[0] = w.pad_target[1] = target;
   for (int i = 0; i < static_cast<int>(4.0 / dt); ++i) {
     physics_step();
     bool done = true;
@@ -570,11 +610,50 @@ Status SimCell::gripper_move(double width, double speed, double force) {
 GripperState SimCell::gripper_state() const {
   const SimWorld& w = *world_;
   GripperState s;
+  if (w.menagerie) {
+    s.width_m = pad_gap(w);
+    // Object detection as the Robotiq reports it: the fingers stopped short of the requested
+    // position. The driver angle lags the servo target by < 0.005 rad in free motion; 0.02 rad
+    // is about 2 mm of pad gap.
+    const double driver = 0.5 * (w.d->qpos[w.driver_qpos[0]] + w.d->qpos[w.driver_qpos[1]]);
+    s.object_detected = w.grasp_active && driver < kMenagerieDriverRange * w.ctrl_ref / 255.0 - 0.02;
+    s.force_n = w.grip_force;
+    return s;
+  }
   s.width_m = gripper_.max_stroke - w.d->qpos[w.pad_qpos[0]] - w.d->qpos[w.pad_qpos[1]];
   const double commanded = gripper_.max_stroke - 2 * w.pad_target[0];
   s.object_detected = w.grasp_active && s.width_m > commanded + 0.002;
   s.force_n = w.grip_force;
   return s;
+}
+
+Eigen::Vector3d SimCell::pinch_point() const {
+  const SimWorld& w = *world_;
+  if (w.menagerie) return Vec3(w.d->site_xpos[3 * w.pinch_site], w.d->site_xpos[3 * w.pinch_site + 1], w.d->site_xpos[3 * w.pinch_site + 2]);
+  Vec3 mid = Vec3::Zero();
+  int n = 0;
+  for (const auto& side : w.pad_geoms)
+    for (int g : side) mid += Vec3(w.d->geom_xpos[3 * g], w.d->geom_xpos[3 * g + 1], w.d->geom_xpos[3 * g + 2]), ++n;
+  return mid / std::max(1, n);
+}
+
+std::array<double, 2> SimCell::pad_normal_forces(int id) const {
+  const SimWorld& w = *world_;
+  if (id < 0 || id >= object_count()) throw InputError("sim_mujoco: object id " + std::to_string(id) + " out of range");
+  const int body = w.object_body[static_cast<std::size_t>(id)];
+  std::array<double, 2> sum{0, 0};
+  for (int c = 0; c < w.d->ncon; ++c) {
+    const mjContact& con = w.d->contact[c];
+    for (int side = 0; side < 2; ++side)
+      for (int g : w.pad_geoms[side]) {
+        const bool pair = (con.geom1 == g && w.m->geom_bodyid[con.geom2] == body) || (con.geom2 == g && w.m->geom_bodyid[con.geom1] == body);
+        if (!pair) continue;
+        mjtNum f[6];
+        mj_contactForce(w.m, w.d, c, f);
+        sum[static_cast<std::size_t>(side)] += f[0];
+      }
+  }
+  return sum;
 }
 
 ArmSnapshot SimCell::arm_snapshot() const {

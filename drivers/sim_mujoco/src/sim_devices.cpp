@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <filesystem>
 
 namespace pilegrasp::sim {
 namespace {
@@ -113,7 +114,14 @@ Result<ArmState> SimUr5::do_state() {
 
 // ---------------------------------------------------------------- gripper
 ParamSchema Sim2f85::schema() {
-  return {ParamBuilder("require_activation").boolean(true).doc("moves before activate() fail with NotReady, as on the real 2F-85"),
+  return {ParamBuilder("model").word("primitive", {"primitive", "menagerie"})
+              .doc("primitive: two prismatic pads sized from the gripper description; menagerie: the MuJoCo Menagerie "
+                   "Robotiq 2F-85 (four-bar linkage, ctrl 0-255) read from menagerie_path, with the description's "
+                   "stroke limits, force cap and pad friction"),
+          ParamBuilder("menagerie_path").word("")
+              .doc("2f85.xml of the menagerie 2F-85 (BSD-2, not shipped); empty = <shared data>/meshes/robotiq_2f85/"
+                   "robotiq_2f85/2f85.xml (PILEGRASP_SHARED_DATA_DIR at build time)"),
+          ParamBuilder("require_activation").boolean(true).doc("moves before activate() fail with NotReady, as on the real 2F-85"),
           ParamBuilder("force_limit").number(0.0).range(0, 1e4).unit("N")
               .doc("caps the squeeze the simulated pads apply (0 = the requested force). MuJoCo's soft contacts "
                    "let stiff pads pass through light convex parts at high force (an 18 mm, 18 g marker: 1.8 mm "
@@ -124,7 +132,20 @@ void Sim2f85::do_configure(const Parameters& p) {
   cell_ = &sim_cell_of(context(), "sim_2f85");
   require_activation_ = p.get_bool("require_activation");
   force_limit_ = p.get_double("force_limit");
-  if (context().gripper) cell_->set_gripper_description(*context().gripper);
+  HandModelSettings model;
+  if (p.get_string("model") == "menagerie") {
+    model.kind = HandModelSettings::Kind::Menagerie;
+    model.menagerie_xml = p.get_string("menagerie_path").empty() ? default_menagerie_2f85_path() : p.get_string("menagerie_path");
+    std::error_code ec;
+    if (!std::filesystem::is_regular_file(model.menagerie_xml, ec))
+      throw ConfigError("menagerie_path", "sim_2f85: model 'menagerie' needs the Robotiq 2F-85 MJCF of MuJoCo Menagerie, but '" +
+                                              model.menagerie_xml + "' is not a file (set menagerie_path, or provide the shared data)");
+  }
+  try {
+    cell_->set_hand(context().gripper ? *context().gripper : cell_->gripper_description(), model);
+  } catch (const InputError& e) {
+    throw ConfigError("model", e.what());
+  }
 }
 
 Status Sim2f85::do_activate() {

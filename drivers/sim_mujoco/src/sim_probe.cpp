@@ -74,6 +74,7 @@ struct SimCell::Snapshot {
   mjData* d = nullptr;
   double pad_ref[2] = {0, 0}, pad_target[2] = {0, 0};
   double pad_speed = 0, grip_force = 0;
+  double ctrl_ref = 0, ctrl_target = 0, ctrl_rate = 0;
   bool grasp_active = false;
   std::vector<double> z_at_close;
   std::vector<int> lifted_last;
@@ -96,6 +97,7 @@ std::unique_ptr<SimCell::Snapshot> SimCell::take_snapshot() const {
   mj_copyData(s->d, w.m, w.d);
   for (int k = 0; k < 2; ++k) s->pad_ref[k] = w.pad_ref[k], s->pad_target[k] = w.pad_target[k];
   s->pad_speed = w.pad_speed;
+  s->ctrl_ref = w.ctrl_ref, s->ctrl_target = w.ctrl_target, s->ctrl_rate = w.ctrl_rate;
   s->grip_force = w.grip_force;
   s->grasp_active = w.grasp_active;
   s->z_at_close = w.z_at_close;
@@ -112,6 +114,7 @@ void SimCell::restore_snapshot(const Snapshot& s) {
   mj_copyData(w.d, w.m, s.d);
   for (int k = 0; k < 2; ++k) w.pad_ref[k] = s.pad_ref[k], w.pad_target[k] = s.pad_target[k];
   w.pad_speed = s.pad_speed;
+  w.ctrl_ref = s.ctrl_ref, w.ctrl_target = s.ctrl_target, w.ctrl_rate = s.ctrl_rate;
   w.grip_force = s.grip_force;
   w.grasp_active = s.grasp_active;
   w.z_at_close = s.z_at_close;
@@ -239,11 +242,8 @@ ProbeDirectionResult SimCell::ramp_disturbance(int object, const Eigen::Matrix<d
   const int body = w.object_body[static_cast<std::size_t>(object)];
   // The pads' frame: hand orientation, origin at the midpoint of the two pads. Motion of the
   // object in this frame is slip.
-  std::vector<int> pads;
-  for (int g = 0; g < m->ngeom; ++g) {
-    const char* name = mj_id2name(m, mjOBJ_GEOM, g);
-    if (name && std::string(name).find("_pad") != std::string::npos) pads.push_back(g);
-  }
+  std::vector<int> pads = w.pad_geoms[0];
+  pads.insert(pads.end(), w.pad_geoms[1].begin(), w.pad_geoms[1].end());
   auto relative = [&] {
     Vec3 mid = Vec3::Zero();
     for (int g : pads) mid += Vec3(d->geom_xpos[3 * g], d->geom_xpos[3 * g + 1], d->geom_xpos[3 * g + 2]);

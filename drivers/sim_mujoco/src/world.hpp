@@ -9,6 +9,13 @@
 
 namespace pilegrasp::sim {
 
+/// Per-side sum of the pad normal force is about this many times the 2F-85 actuator's
+/// forcerange (its tendon position actuator saturates there; notes §1: 48 N at 5, 94 N at 10,
+/// 184 N at 20). tests/sim_mujoco checks it on a box.
+constexpr double kMenagerieNewtonsPerForcerange = 9.6;
+/// Driver-joint angle (rad) at ctrl 255: the actuator's gain maps ctrl 0..255 onto 0..0.8.
+constexpr double kMenagerieDriverRange = 0.8;
+
 struct GeomLook {
   Eigen::Vector3d colour{0.5, 0.5, 0.5};
   Eigen::Vector3d colour2{0.5, 0.5, 0.5};
@@ -32,6 +39,17 @@ struct SimWorld {
   int table_geom = -1, hand_body = -1, mocap_id = -1;
   int pad_qpos[2] = {-1, -1}, pad_dof[2] = {-1, -1}, pad_act[2] = {-1, -1};
   double pad_range = 0.0;  ///< m of travel per pad
+  std::vector<int> pad_geoms[2];  ///< contact geoms of the left (-x) and right (+x) pad
+
+  // Menagerie 2F-85 (hand_model Menagerie): one tendon position actuator, ctrl 0 open .. 255 shut.
+  bool menagerie = false;
+  int menagerie_act = -1;
+  int driver_qpos[2] = {-1, -1}, driver_dof[2] = {-1, -1};
+  int pinch_site = -1;
+  double open_gap = 0.085;       ///< m, pad gap at ctrl 0 (measured on the compiled model)
+  double tips_below_pinch = 0.0; ///< m, open pad tips below the pinch site along the approach
+  double ctrl_ref = 0.0, ctrl_target = 0.0;
+  double ctrl_rate = 255.0;      ///< ctrl units per second
 
   // Gripper control state (applied every step).
   double pad_ref[2] = {0, 0};
@@ -62,9 +80,13 @@ struct WorldLayout {
   bool drop_box = false;
   Eigen::Vector2d drop_centre = Eigen::Vector2d::Zero();
   double drop_wall_height = 0.3;
+  HandModelSettings hand;
 };
 
 std::string build_world_xml(const CellSettings& s, const GripperDescription& g, const WorldLayout& layout);
+/// Pad-to-pad gap (m) of the hand along its closing axis, from the pad geoms' boxes.
+double pad_gap(const SimWorld& w);
+
 /// Compiles the XML (through a virtual file), scales the object masses, fills the bookkeeping.
 /// Throws InputError with MuJoCo's message.
 std::unique_ptr<SimWorld> compile_world(const std::string& xml, const CellSettings& s, const GripperDescription& g,

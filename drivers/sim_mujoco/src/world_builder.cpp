@@ -1,5 +1,7 @@
 #include "world.hpp"
 
+#include "menagerie.hpp"
+
 #include <pilegrasp/status.hpp>
 
 #include <algorithm>
@@ -69,9 +71,14 @@ SimWorld::~SimWorld() {
 }
 
 std::string build_world_xml(const CellSettings& s, const GripperDescription& g, const WorldLayout& layout) {
+  const bool menagerie = layout.hand.kind == HandModelSettings::Kind::Menagerie;
+  MenagerieSections hand;
+  if (menagerie) hand = read_menagerie_2f85(layout.hand.menagerie_xml);
   std::ostringstream x;
+  // The menagerie meshes are found through an absolute meshdir (an absolute mesh path is safe in
+  // 2.2.2, an absolute <include> is not: notes G3); our own meshes are inline vertices.
   x << "<mujoco model=\"pilegrasp_cell\">\n"
-    << "  <compiler autolimits=\"true\" angle=\"radian\"/>\n"
+    << "  <compiler autolimits=\"true\" angle=\"radian\"" << (menagerie ? " meshdir=\"" + hand.mesh_dir + "\"" : "") << "/>\n"
     // Elliptic cones: slip at 2 mu F = m g within ~2 % (notes); pyramidal is far off.
     << "  <option timestep=\"" << Num{s.timestep} << "\" cone=\"elliptic\" impratio=\"10\" noslip_iterations=\"0\" iterations=\"30\" tolerance=\"1e-6\"/>\n"
     << "  <size nstack=\"1000000\" njmax=\"3000\" nconmax=\"800\"/>\n"
@@ -79,8 +86,9 @@ std::string build_world_xml(const CellSettings& s, const GripperDescription& g, 
     << "    <default class=\"obj\"><geom condim=\"4\" solref=\"0.005 1\" group=\"1\"/></default>\n"
     << "    <default class=\"pad\"><geom type=\"box\" condim=\"4\" priority=\"1\" friction=\"" << Num{g.friction_coefficient}
     << ' ' << Num{g.moment_friction_coefficient} << " 0.0001\" solref=\"0.004 1\" solimp=\"0.95 0.99 0.001\" group=\"2\"/></default>\n"
-    << "    <default class=\"hand\"><geom condim=\"3\" friction=\"0.3 0.005 0.0001\" group=\"2\"/></default>\n"
-    << "  </default>\n";
+    << "    <default class=\"hand\"><geom condim=\"3\" friction=\"0.3 0.005 0.0001\" group=\"2\"/></default>\n";
+  if (menagerie) x << hand.defaults << "\n";
+  x << "  </default>\n";
   // Meshes: vertices only, so MuJoCo builds (and collides) each part's convex hull.
   x << "  <asset>\n";
   for (std::size_t i = 0; i < layout.objects.size(); ++i) {
@@ -92,6 +100,7 @@ std::string build_world_xml(const CellSettings& s, const GripperDescription& g, 
       x << "\"/>\n";
     }
   }
+  if (menagerie) x << hand.assets << "\n";
   x << "  </asset>\n  <worldbody>\n";
   // The table is a plane (a thin box lets objects sink through under load: notes §2).
   x << "    <geom name=\"table\" type=\"plane\" size=\"2 2 0.01\" rgba=\"" << rgba(s.table_colour)
@@ -109,22 +118,31 @@ std::string build_world_xml(const CellSettings& s, const GripperDescription& g, 
   const double finger_z = c - depth - 0.015, palm_z = c - depth - 0.03 - 0.015, coupling_z = palm_z - 0.015 - 0.03;
   x << "    <body name=\"tcp_target\" mocap=\"true\" pos=\"" << v3(hp) << "\" quat=\"" << hq << "\"/>\n"
     << "    <body name=\"hand\" pos=\"" << v3(hp) << "\" quat=\"" << hq << "\">\n"
-    << "      <freejoint name=\"hand_free\"/>\n"
-    << "      <geom name=\"hand_palm\" class=\"hand\" type=\"box\" pos=\"0 0 " << Num{palm_z} << "\" size=\""
-    << Num{open / 2 + thick + 0.005} << " 0.03 0.015\" mass=\"0.6\" rgba=\"0.15 0.15 0.15 1\"/>\n"
-    << "      <geom name=\"hand_coupling\" class=\"hand\" type=\"cylinder\" pos=\"0 0 " << Num{coupling_z}
-    << "\" size=\"0.04 0.03\" mass=\"0.3\" rgba=\"0.3 0.3 0.32 1\"/>\n";
-  for (int side = 0; side < 2; ++side) {
-    const double sign = side == 0 ? -1.0 : 1.0;
-    const char* name = side == 0 ? "pad_left" : "pad_right";
-    x << "      <body name=\"" << name << "\" pos=\"" << Num{sign * (open / 2 + thick / 2)} << " 0 0\">\n"
-      << "        <joint name=\"" << name << "_slide\" type=\"slide\" axis=\"" << Num{-sign} << " 0 0\" range=\"0 "
-      << Num{pad_range} << "\" damping=\"50\"/>\n"
-      << "        <geom name=\"" << name << "_pad\" class=\"pad\" pos=\"0 0 " << Num{c - depth / 2} << "\" size=\""
-      << Num{thick / 2} << ' ' << Num{width / 2} << ' ' << Num{depth / 2} << "\" mass=\"0.04\" rgba=\"0.2 0.2 0.2 1\"/>\n"
-      << "        <geom name=\"" << name << "_finger\" class=\"hand\" type=\"box\" pos=\"0 0 " << Num{finger_z} << "\" size=\""
-      << Num{thick / 2} << ' ' << Num{width / 2} << " 0.015\" mass=\"0.03\" rgba=\"0.4 0.4 0.42 1\"/>\n"
-      << "      </body>\n";
+    << "      <freejoint name=\"hand_free\"/>\n";
+  if (menagerie) {
+    // The 2F-85 base_mount frame already has z along the fingers (the approach) and its pads
+    // closing along x. The mount is shifted along z after compiling so that the open pad tips
+    // sit tcp_above_tips below the TCP (compile_world).
+    // The free body itself needs some inertia (2.2.2 rejects a massless moving body).
+    x << "      <inertial pos=\"0 0 0\" mass=\"0.01\" diaginertia=\"1e-6 1e-6 1e-6\"/>\n";
+    x << "      <body name=\"menagerie_mount\" pos=\"0 0 0\">\n" << hand.worldbody << "\n      </body>\n";
+  } else {
+    x << "      <geom name=\"hand_palm\" class=\"hand\" type=\"box\" pos=\"0 0 " << Num{palm_z} << "\" size=\""
+      << Num{open / 2 + thick + 0.005} << " 0.03 0.015\" mass=\"0.6\" rgba=\"0.15 0.15 0.15 1\"/>\n"
+      << "      <geom name=\"hand_coupling\" class=\"hand\" type=\"cylinder\" pos=\"0 0 " << Num{coupling_z}
+      << "\" size=\"0.04 0.03\" mass=\"0.3\" rgba=\"0.3 0.3 0.32 1\"/>\n";
+    for (int side = 0; side < 2; ++side) {
+      const double sign = side == 0 ? -1.0 : 1.0;
+      const char* name = side == 0 ? "pad_left" : "pad_right";
+      x << "      <body name=\"" << name << "\" pos=\"" << Num{sign * (open / 2 + thick / 2)} << " 0 0\">\n"
+        << "        <joint name=\"" << name << "_slide\" type=\"slide\" axis=\"" << Num{-sign} << " 0 0\" range=\"0 "
+        << Num{pad_range} << "\" damping=\"50\"/>\n"
+        << "        <geom name=\"" << name << "_pad\" class=\"pad\" pos=\"0 0 " << Num{c - depth / 2} << "\" size=\""
+        << Num{thick / 2} << ' ' << Num{width / 2} << ' ' << Num{depth / 2} << "\" mass=\"0.04\" rgba=\"0.2 0.2 0.2 1\"/>\n"
+        << "        <geom name=\"" << name << "_finger\" class=\"hand\" type=\"box\" pos=\"0 0 " << Num{finger_z} << "\" size=\""
+        << Num{thick / 2} << ' ' << Num{width / 2} << " 0.015\" mass=\"0.03\" rgba=\"0.4 0.4 0.42 1\"/>\n"
+        << "      </body>\n";
+    }
   }
   x << "    </body>\n";
 
@@ -150,13 +168,20 @@ std::string build_world_xml(const CellSettings& s, const GripperDescription& g, 
     }
     x << "    </body>\n";
   }
-  x << "  </worldbody>\n"
-    << "  <equality><weld body1=\"tcp_target\" body2=\"hand\" solref=\"0.005 1\"/></equality>\n"
+  x << "  </worldbody>\n";
+  if (menagerie) x << "  <contact>" << hand.contact << "</contact>\n  <tendon>" << hand.tendon << "</tendon>\n";
+  // Weld solref 0.005: 0.5 mm sag with a 0.3 kg load (notes §1).
+  x << "  <equality><weld body1=\"tcp_target\" body2=\"hand\" solref=\"0.005 1\"/>" << (menagerie ? hand.equality : "")
+    << "</equality>\n"
     << "  <actuator>\n";
-  const double max_force = g.max_grip_force * 1.5 + 50;
-  for (const char* name : {"pad_left", "pad_right"})
-    x << "    <motor name=\"" << name << "_drive\" joint=\"" << name << "_slide\" ctrlrange=\"" << Num{-max_force} << ' '
-      << Num{max_force} << "\"/>\n";
+  if (menagerie) {
+    x << hand.actuator << "\n";
+  } else {
+    const double max_force = g.max_grip_force * 1.5 + 50;
+    for (const char* name : {"pad_left", "pad_right"})
+      x << "    <motor name=\"" << name << "_drive\" joint=\"" << name << "_slide\" ctrlrange=\"" << Num{-max_force} << ' '
+        << Num{max_force} << "\"/>\n";
+  }
   x << "  </actuator>\n</mujoco>\n";
   return x.str();
 }
@@ -187,6 +212,89 @@ void geom_local_bounds(const mjModel* m, int g, Vec3& lo, Vec3& hi) {
     default: lo = -Vec3::Constant(m->geom_rbound[g]); break;
   }
   hi = -lo;
+}
+
+}  // namespace
+
+double pad_gap(const SimWorld& w) {
+  const mjModel* m = w.m;
+  const mjData* d = w.d;
+  const mjtNum* hm = d->xmat + 9 * w.hand_body;
+  const Vec3 axis(hm[0], hm[3], hm[6]);  // hand x (closing axis) in the world
+  // Inner faces: the largest x reached by the left (-x) pad, the smallest by the right one.
+  double inner[2] = {-1e9, 1e9};
+  for (int side = 0; side < 2; ++side)
+    for (int gi : w.pad_geoms[side]) {
+      const mjtNum* gm = d->geom_xmat + 9 * gi;
+      const mjtNum* sz = m->geom_size + 3 * gi;
+      const Vec3 centre(d->geom_xpos[3 * gi], d->geom_xpos[3 * gi + 1], d->geom_xpos[3 * gi + 2]);
+      double extent = 0;
+      for (int k = 0; k < 3; ++k) extent += std::abs(gm[k] * axis.x() + gm[3 + k] * axis.y() + gm[6 + k] * axis.z()) * sz[k];
+      const double c = centre.dot(axis) - Vec3(d->xpos[3 * w.hand_body], d->xpos[3 * w.hand_body + 1], d->xpos[3 * w.hand_body + 2]).dot(axis);
+      inner[side] = side == 0 ? std::max(inner[side], c + extent) : std::min(inner[side], c - extent);
+    }
+  return inner[1] - inner[0];
+}
+
+namespace {
+
+void setup_menagerie(SimWorld& w, const CellSettings& s, const GripperDescription& g, const std::string& file) {
+  mjModel* m = w.m;
+  mjData* d = w.d;
+  auto need = [&](mjtObj type, const char* name) {
+    const int i = mj_name2id(m, type, name);
+    if (i < 0) throw InputError("sim_2f85: the menagerie model '" + file + "' has no '" + name + "'");
+    return i;
+  };
+  w.menagerie_act = need(mjOBJ_ACTUATOR, "fingers_actuator");
+  const char* drivers[2] = {"left_driver_joint", "right_driver_joint"};
+  for (int k = 0; k < 2; ++k) {
+    const int j = need(mjOBJ_JOINT, drivers[k]);
+    w.driver_qpos[k] = m->jnt_qposadr[j];
+    w.driver_dof[k] = m->jnt_dofadr[j];
+  }
+  w.pinch_site = need(mjOBJ_SITE, "pinch");
+  const int mount = need(mjOBJ_BODY, "menagerie_mount");
+  // Pads: the box geoms (the silicone pad meshes are visual only). The description's friction
+  // is the pads' (they have contact priority); condim 4 adds the torsional friction a pinch of
+  // a single-contact (mesh) part needs (notes §3).
+  std::vector<int> pads;
+  for (const char* name : {"left_pad1", "left_pad2", "right_pad1", "right_pad2"}) {
+    const int gi = need(mjOBJ_GEOM, name);
+    m->geom_friction[3 * gi] = g.friction_coefficient;
+    m->geom_friction[3 * gi + 1] = g.moment_friction_coefficient;
+    m->geom_friction[3 * gi + 2] = 0.0001;
+    m->geom_condim[gi] = 4;
+    pads.push_back(gi);
+  }
+  // Open (qpos0 = ctrl 0): sort the pads by side of the hand's closing axis and find how far
+  // the tips reach along the approach; then shift the mount so the tips sit tcp_above_tips
+  // below the TCP, the cell's tool convention (the pinch site stays on the hand's z axis).
+  mj_kinematics(m, d);
+  const Eigen::Map<const Eigen::Matrix<mjtNum, 3, 3, Eigen::RowMajor>> hand_r(d->xmat + 9 * w.hand_body);
+  const Vec3 hand_p(d->xpos[3 * w.hand_body], d->xpos[3 * w.hand_body + 1], d->xpos[3 * w.hand_body + 2]);
+  double tip = -1e9;
+  for (int gi : pads) {
+    const Eigen::Map<const Eigen::Matrix<mjtNum, 3, 3, Eigen::RowMajor>> gr(d->geom_xmat + 9 * gi);
+    const Vec3 gp(d->geom_xpos[3 * gi], d->geom_xpos[3 * gi + 1], d->geom_xpos[3 * gi + 2]);
+    const Vec3 local = hand_r.transpose() * (gp - hand_p);
+    w.pad_geoms[local.x() < 0 ? 0 : 1].push_back(gi);
+    const Eigen::Matrix3d in_hand = hand_r.transpose() * gr;
+    double reach = 0;
+    for (int k = 0; k < 3; ++k) reach += std::abs(in_hand(2, k)) * m->geom_size[3 * gi + k];
+    tip = std::max(tip, local.z() + reach);
+  }
+  if (w.pad_geoms[0].empty() || w.pad_geoms[1].empty())
+    throw InputError("sim_2f85: the menagerie model '" + file + "' has its pads on one side of the closing axis");
+  const Vec3 pinch = hand_r.transpose() * (Vec3(d->site_xpos[3 * w.pinch_site], d->site_xpos[3 * w.pinch_site + 1],
+                                                d->site_xpos[3 * w.pinch_site + 2]) - hand_p);
+  w.tips_below_pinch = tip - pinch.z();
+  m->body_pos[3 * mount + 2] += s.tcp_above_tips - tip;
+  mj_kinematics(m, d);
+  w.open_gap = pad_gap(w);
+  if (!(w.open_gap > 0.01)) throw InputError("sim_2f85: the menagerie 2F-85 opens to only " + std::to_string(w.open_gap) + " m");
+  w.grip_force = std::min(20.0, g.max_grip_force);
+  m->actuator_forcerange[2 * w.menagerie_act + 1] = w.grip_force / kMenagerieNewtonsPerForcerange;
 }
 
 }  // namespace
@@ -228,22 +336,28 @@ std::unique_ptr<SimWorld> compile_world(const std::string& xml, const CellSettin
     for (int k = 0; k < 3; ++k) m->body_inertia[3 * b + k] *= scale;
     w->objects[i].mass = target;
   }
-  // mj_setConst leaves qpos at qpos_spring: reset afterwards (notes G5).
-  mj_setConst(m, w->d);
-  mj_resetData(m, w->d);
-
   w->in_bin.assign(layout.objects.size(), 0);
   w->table_geom = id(mjOBJ_GEOM, "table");
   w->hand_body = id(mjOBJ_BODY, "hand");
   w->mocap_id = m->body_mocapid[id(mjOBJ_BODY, "tcp_target")];
-  const char* pads[2] = {"pad_left", "pad_right"};
-  for (int k = 0; k < 2; ++k) {
-    const int j = id(mjOBJ_JOINT, std::string(pads[k]) + "_slide");
-    w->pad_qpos[k] = m->jnt_qposadr[j];
-    w->pad_dof[k] = m->jnt_dofadr[j];
-    w->pad_act[k] = id(mjOBJ_ACTUATOR, std::string(pads[k]) + "_drive");
+  w->menagerie = layout.hand.kind == HandModelSettings::Kind::Menagerie;
+  if (!w->menagerie) {
+    const char* pads[2] = {"pad_left", "pad_right"};
+    for (int k = 0; k < 2; ++k) {
+      const int j = id(mjOBJ_JOINT, std::string(pads[k]) + "_slide");
+      w->pad_qpos[k] = m->jnt_qposadr[j];
+      w->pad_dof[k] = m->jnt_dofadr[j];
+      w->pad_act[k] = id(mjOBJ_ACTUATOR, std::string(pads[k]) + "_drive");
+      w->pad_geoms[k] = {id(mjOBJ_GEOM, std::string(pads[k]) + "_pad")};
+    }
+    w->pad_range = std::max(0.0, (g.max_stroke - g.min_stroke) / 2);
+  } else {
+    setup_menagerie(*w, s, g, layout.hand.menagerie_xml);
   }
-  w->pad_range = std::max(0.0, (g.max_stroke - g.min_stroke) / 2);
+  // mj_setConst leaves qpos at qpos_spring: reset afterwards (notes G5; in the 2F-85 the
+  // spring links would start at springref 2.62 rad and the linkage snap shut).
+  mj_setConst(m, w->d);
+  mj_resetData(m, w->d);
 
   w->look.resize(static_cast<std::size_t>(m->ngeom));
   for (int gi = 0; gi < m->ngeom; ++gi) {
@@ -266,6 +380,8 @@ std::unique_ptr<SimWorld> compile_world(const std::string& xml, const CellSettin
     } else if (m->geom_bodyid[gi] != 0) {
       look.object_id = -2;  // the hand (and its pads)
       w->hand_geoms.push_back(gi);
+      // The 2F-85 has a visual twin (group 2) of each collision mesh (group 3): draw one.
+      if (w->menagerie) look.drawn = m->geom_group[gi] == 2;
     } else if (name.rfind("drop_wall_", 0) == 0) {
       look.drawn = false;  // the pile is dropped from this box; a camera never sees it
       w->drop_wall_geoms.push_back(gi);
@@ -276,6 +392,7 @@ std::unique_ptr<SimWorld> compile_world(const std::string& xml, const CellSettin
 
   // Gripper open, holding its opening.
   for (int k = 0; k < 2; ++k) w->pad_ref[k] = w->pad_target[k] = 0.0;
+  w->ctrl_ref = w->ctrl_target = 0.0;
   w->grip_force = std::min(20.0, g.max_grip_force);
   mj_forward(m, w->d);
   return w;

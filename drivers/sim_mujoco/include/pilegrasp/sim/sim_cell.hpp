@@ -7,6 +7,7 @@
 #include <pilegrasp/sim/objects.hpp>
 #include <pilegrasp/sim/ur5_kinematics.hpp>
 
+#include <array>
 #include <memory>
 #include <optional>
 #include <string>
@@ -52,6 +53,20 @@ struct CellSettings {
   bool fast_transit = true;          ///< place the hand kinematically while it travels clear of a resting pile
   Ur5Limits ur5_limits;
 };
+
+/// Which hand the cell builds (sim_2f85 parameters `model`, `menagerie_path`).
+struct HandModelSettings {
+  enum class Kind { Primitive, Menagerie };
+  /// Primitive: our own free-jointed palm with two prismatic pads sized from the gripper
+  /// description. Menagerie: the MuJoCo Menagerie Robotiq 2F-85 (four-bar linkage, tendon
+  /// position actuator, ctrl 0-255) read from `menagerie_xml`, free-jointed and welded the same way.
+  Kind kind = Kind::Primitive;
+  std::string menagerie_xml;  ///< path of 2f85.xml (Menagerie only)
+  bool operator==(const HandModelSettings&) const = default;
+};
+
+/// The compile-time default location of the menagerie 2F-85 (PILEGRASP_SHARED_DATA_DIR).
+std::string default_menagerie_2f85_path();
 
 struct ObjectPlacement {
   ObjectSpec object;
@@ -110,7 +125,16 @@ class SimCell final : public Cell {
   /// The hand is built from this (stroke, pad size, force, friction). Rebuilds the world
   /// (same seed, so the same pile) when it differs from the current one.
   void set_gripper_description(const GripperDescription& g);
+  /// Hand description and model together (one rebuild at most). Throws InputError when the
+  /// menagerie model cannot be read or compiled.
+  void set_hand(const GripperDescription& g, const HandModelSettings& model);
   [[nodiscard]] const GripperDescription& gripper_description() const { return gripper_; }
+  [[nodiscard]] const HandModelSettings& hand_model() const { return hand_model_; }
+  /// Menagerie hand: the pinch site in the table frame (the 2F-85's own tool point); the
+  /// primitive hand: the midpoint between its pads.
+  [[nodiscard]] Eigen::Vector3d pinch_point() const;
+  /// Sum of the normal contact forces (N) each pad applies to object `id`: {left, right}.
+  [[nodiscard]] std::array<double, 2> pad_normal_forces(int id) const;
   /// A world holding exactly these objects at these poses (no pile), settled for `settle_s`.
   void load_scene(const std::vector<ObjectPlacement>& placements, double settle_s);
   [[nodiscard]] int object_count() const;
@@ -155,6 +179,7 @@ class SimCell final : public Cell {
 
   CellSettings settings_;
   GripperDescription gripper_;
+  HandModelSettings hand_model_;
   std::unique_ptr<SimWorld> world_;
   std::optional<std::uint64_t> pile_seed_;
   std::vector<ObjectPlacement> scene_;  ///< when load_scene was used instead of a pile
