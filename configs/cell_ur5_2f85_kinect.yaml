@@ -11,7 +11,7 @@ devices:
     plugin: ur5_cell
     params:
       table_to_base: [0.0, -0.55, 0.0, 0.0, 0.0, 0.0]   # m, rad: from the calibration (docs/hardware.md)
-      bin_position: [0.0, 0.45, 0.25]                   # m, table frame
+      bin_position: [0.40, 0.0, 0.25]                   # m, table frame: beside the 0.5 m workspace, inside the safety box
   camera:
     plugin: kinect
     params:

@@ -47,11 +47,16 @@ Pipeline build_pipeline(const Host& host, std::uint64_t seed) {
   return p;
 }
 
-Devices build_devices(const Host& host, std::uint64_t seed) {
+Devices build_devices(const Host& host, std::uint64_t seed, std::unique_ptr<Camera> camera) {
   const AppConfig& c = host.config;
   Devices d;
   d.cell = create_selected<Cell>(host, required(c.cell, host, "devices.cell"), context_for(host, "devices.cell", seed));
-  d.camera = create_selected<Camera>(host, required(c.camera, host, "devices.camera"), context_for(host, "devices.camera", seed, d.cell.get()));
+  if (camera) {
+    camera->configure(Parameters{}, context_for(host, "devices.camera", seed, d.cell.get()));
+    d.camera = PluginHandle<Camera>(nullptr, std::move(camera), "host");  // no library to keep loaded
+  } else {
+    d.camera = create_selected<Camera>(host, required(c.camera, host, "devices.camera"), context_for(host, "devices.camera", seed, d.cell.get()));
+  }
   d.arm = create_selected<Arm>(host, required(c.arm, host, "devices.arm"), context_for(host, "devices.arm", seed, d.cell.get()));
   d.arm->set_safety_envelope(c.safety);
   d.gripper = create_selected<Gripper>(host, required(c.gripper_device, host, "devices.gripper"),

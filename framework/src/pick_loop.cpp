@@ -20,6 +20,7 @@ const char* to_string(StopReason r) {
     case StopReason::NoFeasibleGrasp: return "no_feasible_grasp";
     case StopReason::AttemptLimit: return "attempt_limit";
     case StopReason::Fault: return "fault";
+    case StopReason::EndOfFrames: return "end_of_frames";
   }
   return "?";
 }
@@ -138,6 +139,10 @@ RunSummary PickLoop::run(const RunObserver& observer) {
       break;
     }
     auto frame = devices_.camera->grab(deadline);
+    if (!frame && frame.status().code == ErrorCode::EndOfStream) {
+      finish(StopReason::EndOfFrames, std::string("camera: ") + frame.status().message);
+      break;
+    }
     if (!frame) {
       devices_.arm->stop();
       finish(StopReason::Fault, std::string("camera: ") + frame.status().message);

@@ -106,6 +106,15 @@ TEST_CASE("pick loop: a device fault stops the loop, keeping the attempt record"
   CHECK(c.summary.stop_message.find("camera") != std::string::npos);
 }
 
+TEST_CASE("pick loop: a recorded camera running out of frames ends the run without a fault") {
+  auto r = run_loop({"devices.camera.params.end_after=2"});
+  CHECK(r.summary.stop_reason == StopReason::EndOfFrames);
+  CHECK(std::string(to_string(r.summary.stop_reason)) == "end_of_frames");
+  CHECK(r.summary.stop_message.find("recording ended") != std::string::npos);
+  CHECK(r.summary.attempts == 2);  // one attempt per frame
+  CHECK_FALSE(r.summary.cleared);
+}
+
 TEST_CASE("pick loop: the safety envelope refuses moves before they reach the arm") {
   auto r = run_loop({"safety.workspace_max=[0.15, 1, 1]"});  // object 2 and 3 lie beyond x = 0.15
   CHECK(r.summary.stop_reason == StopReason::Fault);

@@ -31,3 +31,15 @@ if(TARGET pilegrasp_kinect)
   target_compile_definitions(test_kinect PRIVATE KINECT_PROBE="$<TARGET_FILE:kinect_replay_probe>")
   add_dependencies(test_kinect kinect_replay_probe)
 endif()
+
+# The host's dry run on the hardware config: needs the host, the paper pipeline's plugins and
+# the ur5, robotiq and kinect drivers (the config names them).
+if(TARGET pilegrasp_ur5 AND TARGET pilegrasp_robotiq AND TARGET pilegrasp_kinect AND TARGET pilegrasp_perception
+   AND TARGET pilegrasp_grasping AND TARGET pilegrasp_quality)
+  pilegrasp_add_test(test_run_dry_run SOURCES test_run_dry_run.cpp ${PROJECT_SOURCE_DIR}/tests/perception/synthetic_scene.cpp
+                     ${PROJECT_SOURCE_DIR}/tests/framework/test_util.cpp
+                     LIBS opencv_core opencv_imgproc opencv_imgcodecs TIMEOUT 120 LABELS hardware)
+  target_include_directories(test_run_dry_run PRIVATE ${PROJECT_SOURCE_DIR}/tests/perception ${PROJECT_SOURCE_DIR}/tests/framework)
+  target_compile_definitions(test_run_dry_run PRIVATE PILEGRASP_EXE="$<TARGET_FILE:pilegrasp>")
+  add_dependencies(test_run_dry_run pilegrasp)
+endif()

@@ -1,5 +1,7 @@
 #include <pilegrasp/robotiq/gripper_plugin.hpp>
 
+#include <cstdio>
+
 namespace pilegrasp::robotiq {
 
 GripperStatus to_gripper_status(const Status& s, const Calibration& c) {
@@ -105,6 +107,48 @@ void Robotiq2F85Urcap::do_configure(const Parameters& p) {
   u.port = static_cast<int>(p.get_int("port"));
   u.timeout_s = p.get_double("timeout");
   configure_common(p, make_urcap_transport(u));
+}
+
+void print_dry_run_line(const std::string& line) {
+  std::printf("%s\n", line.c_str());
+  std::fflush(stdout);
+}
+
+namespace {
+ParamBuilder assume_object_param() {
+  return ParamBuilder("assume_object").boolean(true).doc(
+      "dry run: a close reports an object caught (gOBJ 2), so the loop goes on to the bin; false: it reports none (gOBJ 3)");
+}
+}  // namespace
+
+ParamSchema Robotiq2F85RtuDryRun::schema() {
+  ParamSchema s = Robotiq2F85Rtu::schema();
+  s.push_back(assume_object_param());
+  return s;
+}
+
+void Robotiq2F85RtuDryRun::do_configure(const Parameters& p) {
+  DryRunSettings d;
+  d.wire = DryRunWire::Rtu;
+  d.port = p.get_string("device");
+  d.slave = static_cast<int>(p.get_int("slave"));
+  d.read_holding = p.get_string("read_function") == "holding";
+  d.assume_object = p.get_bool("assume_object");
+  configure_common(p, make_dry_run_transport(d, print_dry_run_line));
+}
+
+ParamSchema Robotiq2F85UrcapDryRun::schema() {
+  ParamSchema s = Robotiq2F85Urcap::schema();
+  s.push_back(assume_object_param());
+  return s;
+}
+
+void Robotiq2F85UrcapDryRun::do_configure(const Parameters& p) {
+  DryRunSettings d;
+  d.wire = DryRunWire::Urcap;
+  d.port = p.get_string("host") + ":" + std::to_string(p.get_int("port"));
+  d.assume_object = p.get_bool("assume_object");
+  configure_common(p, make_dry_run_transport(d, print_dry_run_line));
 }
 
 }  // namespace pilegrasp::robotiq

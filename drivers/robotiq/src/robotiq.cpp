@@ -70,6 +70,53 @@ std::string fault_text(int f) {
   return buf + std::string(t);
 }
 
+std::vector<std::uint8_t> rtu_write_request(int slave, const Command& c) {
+  const auto b = encode_command(c);
+  std::vector<std::uint8_t> f;
+  f.reserve(15);
+  for (std::uint8_t x : {static_cast<std::uint8_t>(slave), std::uint8_t{0x10}, std::uint8_t{0x03}, std::uint8_t{0xE8}, std::uint8_t{0x00},
+                         std::uint8_t{0x03}, std::uint8_t{0x06}})
+    f.push_back(x);
+  for (std::uint8_t x : b) f.push_back(x);  // (vector::insert trips GCC 12's false -Warray-bounds)
+  const std::uint16_t crc = crc16(f.data(), f.size());
+  f.push_back(static_cast<std::uint8_t>(crc & 0xFF));
+  f.push_back(static_cast<std::uint8_t>(crc >> 8));
+  return f;
+}
+
+std::vector<std::uint8_t> rtu_read_request(int slave, bool holding) {
+  std::vector<std::uint8_t> f = {static_cast<std::uint8_t>(slave), static_cast<std::uint8_t>(holding ? 0x03 : 0x04), 0x07, 0xD0, 0x00, 0x03};
+  const std::uint16_t crc = crc16(f.data(), f.size());
+  f.push_back(static_cast<std::uint8_t>(crc & 0xFF));
+  f.push_back(static_cast<std::uint8_t>(crc >> 8));
+  return f;
+}
+
+std::string hex_bytes(const std::vector<std::uint8_t>& bytes) {
+  std::string out;
+  char b[4];
+  for (std::size_t i = 0; i < bytes.size(); ++i) {
+    std::snprintf(b, sizeof(b), "%02X", bytes[i]);
+    if (i) out += ' ';
+    out += b;
+  }
+  return out;
+}
+
+const char* const kUrcapStatusVariables[7] = {"ACT", "GTO", "STA", "OBJ", "FLT", "PRE", "POS"};
+
+std::string urcap_set_line(const Command& c) {
+  return "SET ACT " + std::to_string(c.activate) + " GTO " + std::to_string(c.go_to) + " ATR " + std::to_string(c.auto_release) +
+         " ARD " + std::to_string(c.auto_release_direction) + " POS " + std::to_string(c.position) + " SPE " +
+         std::to_string(c.speed) + " FOR " + std::to_string(c.force) + "\n";
+}
+
+std::string urcap_get_request() {
+  std::string request;
+  for (const char* v : kUrcapStatusVariables) request += std::string("GET ") + v + "\n";  // pipelined: one reply per line
+  return request;
+}
+
 double Calibration::to_mm(int position) const {
   const double span = closed_position - open_position;
   if (span == 0) return 0.0;

@@ -21,9 +21,7 @@ class UrcapTransport final : public Transport {
   pilegrasp::Status write(const Command& c) override {
     pilegrasp::Status st = ensure_connected();
     if (!st.ok()) return st;
-    const std::string line = "SET ACT " + std::to_string(c.activate) + " GTO " + std::to_string(c.go_to) + " ATR " +
-                             std::to_string(c.auto_release) + " ARD " + std::to_string(c.auto_release_direction) + " POS " +
-                             std::to_string(c.position) + " SPE " + std::to_string(c.speed) + " FOR " + std::to_string(c.force) + "\n";
+    const std::string line = urcap_set_line(c);
     if (!(st = send(line)).ok()) return st;
     return read_ack();
   }
@@ -31,12 +29,10 @@ class UrcapTransport final : public Transport {
   Result<Status> read() override {
     pilegrasp::Status st = ensure_connected();
     if (!st.ok()) return st;
-    static const char* vars[] = {"ACT", "GTO", "STA", "OBJ", "FLT", "PRE", "POS"};
-    std::string request;
-    for (const char* v : vars) request += std::string("GET ") + v + "\n";  // pipelined: one reply per line
+    const std::string request = urcap_get_request();
     if (!(st = send(request)).ok()) return st;
     std::map<std::string, int> values;
-    for (const char* v : vars) {
+    for (const char* v : kUrcapStatusVariables) {
       auto line = read_line();
       if (!line.ok()) return line.status();
       const std::string& l = line.value();

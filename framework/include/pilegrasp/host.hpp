@@ -29,7 +29,9 @@ PluginHandle<T> create_selected(const Host& host, const PluginSelection& sel, Pl
 
 /// The pipeline section (segmenter, sampler, index are required; others optional).
 Pipeline build_pipeline(const Host& host, std::uint64_t seed);
-/// The devices section; the cell is created first and handed to the others.
-Devices build_devices(const Host& host, std::uint64_t seed);
+/// The devices section; the cell is created first and handed to the others. A non-null
+/// `camera` (a host-side source such as recorded frames) replaces the configured camera, which
+/// is then never created; it is configured with the same context.
+Devices build_devices(const Host& host, std::uint64_t seed, std::unique_ptr<Camera> camera = nullptr);
 
 }  // namespace pilegrasp

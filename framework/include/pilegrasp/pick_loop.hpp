@@ -19,7 +19,8 @@ struct Devices {
   PluginHandle<Gripper> gripper;
 };
 
-enum class StopReason { Cleared, NoObjects, NoFeasibleGrasp, AttemptLimit, Fault };
+/// EndOfFrames: a recorded camera (replay, dry run) has no frame left; not a fault.
+enum class StopReason { Cleared, NoObjects, NoFeasibleGrasp, AttemptLimit, Fault, EndOfFrames };
 const char* to_string(StopReason r);
 
 enum class AttemptOutcome { Success, None, Double, Aborted };

@@ -60,13 +60,18 @@ ScriptedCell& cell_of(const PluginBase& p) {
 
 class ScriptedCamera final : public Camera {
  public:
-  static ParamSchema schema() { return {ParamBuilder("fail_after").integer(0).range(0, 1000).unit("1").doc("frames before a fault (0 = never)")}; }
+  static ParamSchema schema() {
+    return {ParamBuilder("fail_after").integer(0).range(0, 1000).unit("1").doc("frames before a fault (0 = never)"),
+            ParamBuilder("end_after").integer(0).range(0, 1000).unit("1").doc("frames before the recording ends (0 = never)")};
+  }
  protected:
   void do_configure(const Parameters& p) override {
     fail_after_ = static_cast<int>(p.get_int("fail_after"));
+    end_after_ = static_cast<int>(p.get_int("end_after"));
     cell_of(*this);
   }
   Result<RgbdFrame> do_grab(std::chrono::milliseconds) override {
+    if (end_after_ > 0 && grabbed_++ >= end_after_) return Status::error(ErrorCode::EndOfStream, "recording ended");
     if (fail_after_ > 0 && ++frames_ > fail_after_) return Status::error(ErrorCode::Disconnected, "test camera lost");
     ScriptedCell& c = cell_of(*this);
     RgbdFrame f;
@@ -80,6 +85,8 @@ class ScriptedCamera final : public Camera {
     return f;
   }
   int fail_after_ = 0;
+  int end_after_ = 0;
+  int grabbed_ = 0;
   int frames_ = 0;
 };
 

@@ -37,6 +37,27 @@ class Robotiq2F85Urcap final : public RobotiqGripperBase {
   void do_configure(const Parameters& p) override;
 };
 
+/// `robotiq_2f85_dry_run` / `robotiq_2f85_urcap_dry_run`: the same parameters as the real
+/// plugin plus `assume_object`; nothing is opened. Every request the real driver would send is
+/// printed on stdout as `PORT<TAB>payload` (see make_dry_run_transport).
+class Robotiq2F85RtuDryRun final : public RobotiqGripperBase {
+ public:
+  static ParamSchema schema();
+ protected:
+  void do_configure(const Parameters& p) override;
+};
+
+class Robotiq2F85UrcapDryRun final : public RobotiqGripperBase {
+ public:
+  static ParamSchema schema();
+ protected:
+  void do_configure(const Parameters& p) override;
+};
+
+/// Where dry-run lines go: stdout, one per line, flushed (the dry-run arm prints the same way,
+/// so the two streams interleave in the order the loop sends them).
+void print_dry_run_line(const std::string& line);
+
 GripperStatus to_gripper_status(const Status& s, const Calibration& c);
 
 }  // namespace pilegrasp::robotiq

@@ -6,6 +6,8 @@
 
 #include <array>
 #include <cstdint>
+#include <functional>
+#include <vector>
 #include <memory>
 #include <string>
 
@@ -80,6 +82,33 @@ struct UrcapSettings {
   double timeout_s = 1.0;
 };
 std::unique_ptr<Transport> make_urcap_transport(const UrcapSettings& s);
+
+/// The exact bytes on the wire, shared by the real transports and the dry run.
+/// FC16 write of the 3 command registers at 0x03E8, CRC low byte first.
+std::vector<std::uint8_t> rtu_write_request(int slave, const Command& c);
+/// FC04 (or FC03 with `holding`) read of the 3 status registers at 0x07D0.
+std::vector<std::uint8_t> rtu_read_request(int slave, bool holding);
+/// Upper-case hex bytes separated by spaces ("09 10 03 E8 ...").
+std::string hex_bytes(const std::vector<std::uint8_t>& bytes);
+/// URCap `SET ACT a GTO g ATR r ARD d POS p SPE s FOR f\n`.
+std::string urcap_set_line(const Command& c);
+/// The pipelined status request, one `GET VAR\n` per variable.
+std::string urcap_get_request();
+extern const char* const kUrcapStatusVariables[7];
+
+/// Dry run: a transport that sends nothing. Each request is handed to `sink` as
+/// `port<TAB>payload` (RTU: the frame in hex; URCap: the text with newlines as \n) and a
+/// simulated gripper answers at once: activation completes, a move reaches its target; a close
+/// (target beyond the current position) reports an object caught when `assume_object`.
+enum class DryRunWire { Rtu, Urcap };
+struct DryRunSettings {
+  DryRunWire wire = DryRunWire::Rtu;
+  std::string port;        ///< printed before the tab: the serial device or host:port
+  int slave = 9;
+  bool read_holding = false;
+  bool assume_object = true;
+};
+std::unique_ptr<Transport> make_dry_run_transport(const DryRunSettings& s, std::function<void(const std::string&)> sink);
 
 struct Timing {
   double activation_timeout_s = 5.0;  ///< activation sweeps the full stroke: seconds
