@@ -541,3 +541,59 @@ TEST_CASE("the optimised interference ranking equals the straightforward one on 
     }
   }
 }
+
+
+TEST_CASE("own-object test: a ragged contour of a straight-sided object is no bulge") {
+  // Issue 6: the simulated two-layer whiteboard eraser lying on its side (sim_paper.yaml,
+  // seed 5), as table_watershed reported it from the simulated Kinect: two touching strips
+  // (handle and felt, 20 x 130 mm each) whose sides are ragged by 2-6 mm (staircase and depth
+  // noise). Testing every wiggle as the object's own material rejected every hypothesis the
+  // neighbour test left (no_feasible_grasp).
+  const Polygon2d felt = {{-0.07345, -0.02910}, {-0.05896, -0.03117}, {-0.05896, -0.02290}, {-0.05696, -0.02190}, {-0.05696, -0.00169}, {-0.05495, 0.00332}, {-0.05595, 0.02027}, {-0.05395, 0.02327}, {-0.05495, 0.03531}, {-0.05295, 0.03930}, {-0.05395, 0.05525}, {-0.05095, 0.05926}, {-0.05195, 0.07321}, {-0.04990, 0.07526}, {-0.05190, 0.08226}, {-0.04975, 0.08441}, {-0.05426, 0.08892}, {-0.07308, 0.08787}, {-0.07101, 0.07857}, {-0.07330, 0.07627}, {-0.07106, 0.07515}, {-0.07397, 0.06546}, {-0.07297, 0.05054}, {-0.07496, 0.04756}, {-0.07496, 0.02356}, {-0.07699, 0.02051}, {-0.07501, 0.01157}, {-0.07830, 0.00827}, {-0.07596, 0.00710}, {-0.07596, 0.00350}, {-0.07896, -0.00450}, {-0.07896, -0.03020}};
+  const Polygon2d handle = {{-0.03706, -0.03348}, {-0.04035, -0.03019}, {-0.04035, -0.02861}, {-0.03828, -0.02654}, {-0.03928, -0.02354}, {-0.03621, -0.02046}, {-0.03835, -0.01725}, {-0.03835, -0.01371}, {-0.03631, -0.01269}, {-0.03733, -0.00454}, {-0.03426, -0.00045}, {-0.03635, 0.00372}, {-0.03635, 0.01429}, {-0.03435, 0.01529}, {-0.03435, 0.02868}, {-0.03624, 0.03435}, {-0.03435, 0.03529}, {-0.03435, 0.04448}, {-0.03235, 0.04848}, {-0.03235, 0.07933}, {-0.02920, 0.08143}, {-0.03132, 0.08566}, {-0.03028, 0.08982}, {-0.03335, 0.09187}, {-0.03335, 0.09429}, {-0.04283, 0.09113}, {-0.04797, 0.09319}, {-0.05363, 0.08752}, {-0.05044, 0.08539}, {-0.05246, 0.07935}, {-0.05035, 0.07829}, {-0.05035, 0.07575}, {-0.05233, 0.07278}, {-0.05335, 0.06563}, {-0.05335, 0.03681}, {-0.05536, 0.03479}, {-0.05436, 0.02168}, {-0.05749, 0.01436}, {-0.05535, 0.01329}, {-0.05535, 0.00591}, {-0.05774, 0.00460}, {-0.05535, 0.00329}, {-0.05535, 0.00087}, {-0.05836, -0.00114}, {-0.05736, -0.02120}, {-0.05940, -0.02325}, {-0.05624, -0.03590}, {-0.04700, -0.03590}, {-0.04385, -0.03800}};
+  Scene scene;
+  scene.objects.push_back(object(1, handle, 0.05344));
+  scene.objects.push_back(object(2, felt, 0.04826));
+  std::vector<GraspHypothesis> sampled;
+  for (const auto& o : scene.objects) {
+    const auto h = g::sample_parallel_lines(o, {});
+    sampled.insert(sampled.end(), h.begin(), h.end());
+  }
+  REQUIRE(sampled.size() > 100);
+  const auto survivors = [&](const g::FingerCollisionOptions& options) {
+    auto h = sampled;
+    g::apply_stroke_filter(scene.gripper, h);
+    g::apply_finger_collision_filter(scene, h, options);
+    g::apply_friction_cone_filter(scene, h);
+    return static_cast<int>(std::count_if(h.begin(), h.end(), [](const GraspHypothesis& x) { return !x.rejected(); }));
+  };
+  // The old behaviour: nothing survives.
+  CHECK(survivors({.include_own_object = true, .own_object_tolerance = 0.0}) == 0);
+  // The default tolerance ignores material within 3 mm of the contour: chords across the strip survive.
+  CHECK(survivors({.include_own_object = true}) > 0);
+}
+
+TEST_CASE("the tolerant own-object test still rejects pads on a real bulge") {
+  // A 60 mm disc: chords near its rim put the pads' corners deep into the disc (the case the
+  // own-object test exists for: off-centre chords across a disc or a roll's wall). A chord
+  // 25 mm off the centre puts the inner pad corner 5 mm into the disc (2 mm into the disc
+  // eroded by 3 mm); the friction cone filter drops the moderately off-centre ones anyway.
+  Scene scene;
+  scene.objects.push_back(object(1, circle(0, 0, 0.03, 64), 0.04));
+  auto h = g::sample_parallel_lines(scene.objects[0], {});
+  g::apply_finger_collision_filter(scene, h, {.include_own_object = true});
+  int central_kept = 0, rim_rejected = 0, rim = 0;
+  for (const auto& x : h) {
+    const double offset = std::abs(Eigen::Vector2d(-std::sin(x.yaw_rad), std::cos(x.yaw_rad)).dot(x.centre.head<2>()));
+    if (offset < 0.003) central_kept += x.rejected() ? 0 : 1;
+    if (offset > 0.025) {
+      ++rim;
+      if (x.rejected_reason.find("its own object 1") != std::string::npos) ++rim_rejected;
+    }
+  }
+  CHECK(central_kept > 0);
+  REQUIRE(rim > 0);
+  CHECK(rim_rejected == rim);
+  CHECK_THROWS_WITH(g::apply_finger_collision_filter(scene, h, {.include_own_object = true, .own_object_tolerance = -1}),
+                    Catch::Contains("own_object_tolerance"));
+}

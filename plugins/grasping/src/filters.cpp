@@ -76,6 +76,29 @@ int apply_finger_collision_filter(const Scene& scene, std::vector<GraspHypothesi
   const double reach = detail::pad_reach(scene.gripper);
   // Per object, the objects a pad of its grasps can touch at all: a pad point is within
   // `reach` of the contact, so farther objects need no GEOS query.
+  const double own_tolerance = options.own_object_tolerance;
+  if (!(own_tolerance >= 0) || !std::isfinite(own_tolerance))
+    throw InputError("finger_collision: own_object_tolerance must be finite and >= 0, is " +
+                     std::to_string(own_tolerance));
+  // The grasped object's own material, for the own-object test: its polygon eroded by the
+  // tolerance (GEOS round buffer), so that contour detail shallower than the tolerance (the
+  // segmentation's staircase along straight sides, mask noise) does not count as a bulge the
+  // pad lands on, while real bulges (a disc's rim beside an off-centre chord, a ring's wall)
+  // still do. Empty when the object is thinner than twice the tolerance.
+  std::vector<detail::GeometryPtr> own_core(shapes.shapes.size());
+  std::vector<detail::PreparedPtr> own_core_prepared(shapes.shapes.size());
+  if (options.include_own_object) {
+    for (std::size_t i = 0; i < shapes.shapes.size(); ++i) {
+      const GEOSGeometry* full = shapes.shapes[i].polygon.get();
+      if (own_tolerance > 0) {
+        own_core[i] = geos.own(GEOSBuffer_r(geos.handle(), full, -own_tolerance, 8), "GEOSBuffer");
+        const char empty = GEOSisEmpty_r(geos.handle(), own_core[i].get());
+        if (empty == 2) geos.fail("GEOSisEmpty");
+        if (empty) continue;
+        own_core_prepared[i] = geos.prepare(own_core[i].get());
+      }
+    }
+  }
   std::vector<std::vector<std::size_t>> candidates(shapes.shapes.size());
   for (std::size_t i = 0; i < shapes.shapes.size(); ++i)
     for (std::size_t j = 0; j < shapes.shapes.size(); ++j)
@@ -93,8 +116,13 @@ int apply_finger_collision_filter(const Scene& scene, std::vector<GraspHypothesi
         const detail::ObjectShape& s = shapes.shapes[j];
         if (!(s.top_height > pads.bottom_z)) continue;  // the pad passes above it
         if (detail::Bounds::gap(pad_bounds, s.bounds) > 0) continue;
+        const GEOSPreparedGeometry* material = s.prepared.get();
+        if (j == row && own_tolerance > 0) {
+          material = own_core_prepared[j].get();
+          if (!material) continue;  // nothing of the object lies deeper than the tolerance
+        }
         if (!pad) pad = detail::pad_geometry(geos, pads.footprints[static_cast<std::size_t>(f)]);
-        if (!geos.intersects(s.prepared.get(), pad.get())) continue;
+        if (!geos.intersects(material, pad.get())) continue;
         // The depth itself is the interference ranker's business (it scores these too);
         // computing it here would double the cost of every collision.
         g.rejected_reason = "finger_collision: finger " + std::to_string(f + 1) + " overlaps " +

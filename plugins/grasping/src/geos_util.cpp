@@ -177,6 +177,7 @@ ObjectShape make_object_shape(const Geos& geos, const DetectedObject& object) {
         const double x = xy[2 * i], y = xy[2 * i + 1];
         chunk.bounds.xmin = std::min(chunk.bounds.xmin, x); chunk.bounds.xmax = std::max(chunk.bounds.xmax, x);
         chunk.bounds.ymin = std::min(chunk.bounds.ymin, y); chunk.bounds.ymax = std::max(chunk.bounds.ymax, y);
+        chunk.vertices.emplace_back(x, y);
       }
       GEOSCoordSequence* part = GEOSCoordSeq_copyFromBuffer_r(h, xy.data() + 2 * first, last - first + 1, 0, 0);
       if (!part) geos.fail("GEOSCoordSeq_copyFromBuffer");

@@ -70,7 +70,7 @@ struct Bounds {
   [[nodiscard]] static double gap(const Bounds& a, const Bounds& b) {
     const double dx = std::max({0.0, a.xmin - b.xmax, b.xmin - a.xmax});
     const double dy = std::max({0.0, a.ymin - b.ymax, b.ymin - a.ymax});
-    return std::hypot(dx, dy);
+    return std::sqrt(dx * dx + dy * dy);  // (std::hypot's overflow care costs 10 % of the ranking)
   }
   static Bounds of(const Polygon2d& p);
 };
@@ -82,6 +82,7 @@ struct Bounds {
 struct BoundaryChunk {
   GeometryPtr line;
   Bounds bounds;
+  std::vector<Eigen::Vector2d> vertices;  ///< the chunk's coordinates (for its envelope in a grasp frame)
 };
 inline constexpr int kChunkSegments = 6;
 

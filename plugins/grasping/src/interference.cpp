@@ -67,6 +67,41 @@ ObjectRanking rank(const Scene& scene, std::vector<GraspHypothesis>& hypotheses,
     std::size_t object, chunk;
   };
   std::vector<ChunkCandidate> chunk_queue;
+  // Envelopes of every object and boundary chunk in each grasp direction's frame, built on
+  // first use (one per sampled direction).
+  struct GraspFrameBounds {
+    double c = 1, s = 0;
+    std::vector<detail::Bounds> objects;
+    std::vector<std::vector<detail::Bounds>> chunks;
+  };
+  std::map<double, GraspFrameBounds> frames;
+  const auto to_grasp_frame = [](const auto& points, double c, double s) {
+    detail::Bounds b{INFINITY, INFINITY, -INFINITY, -INFINITY};
+    for (const Eigen::Vector2d& p : points) {
+      const double u = p.x() * c + p.y() * s, v = -p.x() * s + p.y() * c;
+      b.xmin = std::min(b.xmin, u); b.xmax = std::max(b.xmax, u);
+      b.ymin = std::min(b.ymin, v); b.ymax = std::max(b.ymax, v);
+    }
+    return b;
+  };
+  const auto grasp_frame_bounds = [&](double yaw) -> const GraspFrameBounds& {
+    auto it = frames.find(yaw);
+    if (it != frames.end()) return it->second;
+    GraspFrameBounds f;
+    f.c = std::cos(yaw);
+    f.s = std::sin(yaw);
+    for (const auto& shape : shapes.shapes) {
+      detail::Bounds all{INFINITY, INFINITY, -INFINITY, -INFINITY};
+      auto& row_bounds = f.chunks.emplace_back();
+      for (const auto& chunk : shape.chunks) {
+        const detail::Bounds b = to_grasp_frame(chunk.vertices, f.c, f.s);
+        row_bounds.push_back(b);
+        all = {std::min(all.xmin, b.xmin), std::min(all.ymin, b.ymin), std::max(all.xmax, b.xmax), std::max(all.ymax, b.ymax)};
+      }
+      f.objects.push_back(all);
+    }
+    return frames.emplace(yaw, std::move(f)).first->second;
+  };
   for (auto& g : hypotheses) {
     const std::size_t row = shapes.row(g.object_id, "interference", g.index_in_object);
     if (!height_known[row]) {
@@ -100,13 +135,18 @@ ObjectRanking rank(const Scene& scene, std::vector<GraspHypothesis>& hypotheses,
       // Optimised: the same objects, but overlaps are tested only where the envelopes meet,
       // and the outside distance is the smallest GEOS distance to the objects' boundary
       // chunks, visited nearest envelope first across all objects, stopping at the first
-      // envelope gap that cannot beat the best score.
+      // envelope gap that cannot beat the best score. The envelopes are taken in the grasp
+      // frame (x along the closing direction), where the pad is exactly its envelope, so the
+      // gaps are tight lower bounds (rotation keeps distances).
+      const GraspFrameBounds& frame = grasp_frame_bounds(g.yaw_rad);
+      const detail::Bounds pad_local = to_grasp_frame(footprint, frame.c, frame.s);
       chunk_queue.clear();
       for (const std::size_t j : by_gap[row]) {
         const detail::ObjectShape& s = shapes.shapes[j];
         if (shapes.gap[row][j] - reach >= best.score) break;
         if (!(s.top_height > bottom_z)) continue;
-        const double box_gap = detail::Bounds::gap(pad_bounds, s.bounds);
+        const double box_gap = std::max(detail::Bounds::gap(pad_bounds, s.bounds),
+                                        detail::Bounds::gap(pad_local, frame.objects[j]));
         if (box_gap >= best.score) continue;
         if (box_gap == 0) {
           if (!pad) pad = detail::pad_geometry(geos, footprint);
@@ -117,7 +157,7 @@ ObjectRanking rank(const Scene& scene, std::vector<GraspHypothesis>& hypotheses,
           }
         }
         for (std::size_t c = 0; c < s.chunks.size(); ++c) {
-          const double chunk_gap = detail::Bounds::gap(pad_bounds, s.chunks[c].bounds);
+          const double chunk_gap = detail::Bounds::gap(pad_local, frame.chunks[j][c]);
           if (chunk_gap < best.score) chunk_queue.push_back({chunk_gap, j, c});
         }
       }

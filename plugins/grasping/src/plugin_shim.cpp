@@ -60,11 +60,17 @@ class FingerCollisionFilter final : public pilegrasp::GraspFilter {
  public:
   static ParamSchema schema() {
     return {ParamBuilder("include_own_object").boolean(false)
-                .doc("also reject pads landing on the grasped object's own material (non-convex shapes)")};
+                .doc("also reject pads landing on the grasped object's own material (non-convex shapes)"),
+            ParamBuilder("own_object_tolerance").number(0.003).range(0.0, 0.05).unit("m")
+                .doc("the own-object test ignores material within this distance of the object's contour "
+                     "(segmentation staircase / noise, not a bulge)")};
   }
 
  protected:
-  void do_configure(const Parameters& p) override { options_.include_own_object = p.get_bool("include_own_object"); }
+  void do_configure(const Parameters& p) override {
+    options_.include_own_object = p.get_bool("include_own_object");
+    options_.own_object_tolerance = p.get_double("own_object_tolerance");
+  }
   void do_apply(const Scene& scene, std::vector<GraspHypothesis>& h) override {
     grasping::apply_finger_collision_filter(scene, h, options_);
   }

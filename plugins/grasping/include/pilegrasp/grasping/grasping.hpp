@@ -46,6 +46,10 @@ struct FingerCollisionOptions {
   /// Also reject pads that land on the grasped object's own material (non-convex shapes).
   /// Off by default: the paper tests against neighbouring objects only.
   bool include_own_object = false;
+  /// m. The own-object test ignores the grasped object's material within this distance of
+  /// its contour (the polygon is eroded by it): contour detail from the segmentation (a
+  /// straight side traced as a staircase of a few mm) is not a bulge a pad lands on.
+  double own_object_tolerance = 0.003;
 };
 /// Rejects ("finger_collision: finger K overlaps object N (penetration P m)") hypotheses whose
 /// pad footprint meets the polygon of an object rising above the pad bottom.
