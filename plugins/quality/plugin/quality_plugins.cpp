@@ -98,7 +98,7 @@ class EquilibriumRobustness final : public RobustnessIndex {
   IndexResult do_evaluate(const GraspWrenchInput& grasp) override {
     const auto g = cfg_.geometry(grasp);
     const auto r = quality::equilibrium_robustness(g, cfg_.method);
-    if (r.case_name == "inside") recent_.add(r.binding_normal);
+    if (r.case_name == "inside") recent_.add(quality::direction_in_box_frame(g, r.binding_normal));
     IndexResult out;
     out.value = r.s;
     out.score = r.s;
@@ -109,7 +109,11 @@ class EquilibriumRobustness final : public RobustnessIndex {
     return out;
   }
   double do_score_upper_bound(const GraspWrenchInput& grasp) override {
-    return quality::robustness_upper_bound(cfg_.geometry(grasp), recent_.list());
+    // Recent binding normals are kept in the box frame and mapped into this grasp's.
+    const auto g = cfg_.geometry(grasp);
+    std::vector<quality::Vec6> dirs = recent_.list();
+    for (auto& n : dirs) n = quality::direction_from_box_frame(g, n);
+    return quality::robustness_upper_bound(g, dirs);
   }
  private:
   CommonConfig cfg_;

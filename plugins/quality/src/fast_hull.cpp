@@ -11,6 +11,15 @@
 // (tolerance-generous: an extra supporting direction never changes s, k or eps, because each
 // is a minimum over all directions of a support-function expression that facets attain).
 // eps_L1 uses the same argument on cone(W_1 x 1) + cone(W_2 x 1) in R^7.
+//
+// What keeps it fast, each step exact:
+// - The face lattice of K0 and each face's complement basis are grasp-independent (computed
+//   once); a grasp enters only through Z = T_P^{-1} T_Q (the other finger in P's coordinates).
+// - Normal-cone pruning (struct Reach): F + G is a facet only if N_P(F) and N_Q(G) meet; a
+//   vertex beaten along every generator of one cone cannot be in a face selected by it.
+// - Faces with the same linear span give the same candidate normal: one per span class.
+// - The 25-vertex maximality tests are closed forms of K0's support function (k0_support).
+// - Duplicate normals are dropped (rounded key), so the support repair runs once per facet.
 #include "internal.hpp"
 
 #include <Eigen/Dense>
@@ -26,6 +35,7 @@ namespace {
 
 struct Face {
   std::uint32_t mask = 0;   // vertex bits (0 = apex, 1 + k = base vertex k)
+  std::uint32_t facets = 0; // bits of the K0 facets containing the face (its normal cone's generators)
   int dim = 0;
   std::vector<int> verts;
 };
@@ -33,6 +43,7 @@ struct Face {
 // Face lattice of K0 (canonical coordinates, mu = 1), computed once.
 struct Lattice {
   std::vector<Face> faces;
+  std::vector<Eigen::Matrix<double, 6, 1>> facet_normals;  // a_j of the 13 facets a_j.z <= c_j
   std::vector<std::vector<int>> by_dim;  // indices into faces, dims 0..6
 };
 
@@ -79,9 +90,12 @@ const Lattice& canonical_lattice() {
     all.push_back((1u << 25) - 1);
     Lattice l;
     l.by_dim.resize(7);
+    for (const auto& fa : facets) l.facet_normals.emplace_back(fa.first.transpose());
     for (std::uint32_t m : all) {
       Face f;
       f.mask = m;
+      for (std::size_t j = 0; j < masks.size(); ++j)
+        if ((masks[j] & m) == m) f.facets |= 1u << j;
       for (int k = 0; k < 25; ++k)
         if (m & (1u << k)) f.verts.push_back(k);
       Eigen::MatrixXd diffs(6, static_cast<Eigen::Index>(f.verts.size()));
@@ -107,6 +121,7 @@ template <int D>
 struct CanonicalFace {
   int dim = 0;
   std::uint32_t mask = 0;
+  std::uint32_t facets = 0;             // K0 facets containing F: N(F) = cone{a_j}
   int first = 0;                        // a vertex of F
   std::array<int, 6> span{};            // vertices v with v - first spanning lin F
   Eigen::Matrix<double, D, Eigen::Dynamic> complement;  // D x (D - dim), orthonormal
@@ -116,6 +131,9 @@ struct CanonicalFace {
 template <int D>
 struct CanonicalFaces {
   std::vector<std::vector<CanonicalFace<D>>> by_dim;  // dims 0..6
+  // Faces of one dimension grouped by linear span lin G (parallel faces): every member gives
+  // the same candidate normal against a given F, so it is computed once per class.
+  std::vector<std::vector<std::vector<int>>> classes_by_dim;
   Eigen::Matrix<double, D, 25> vertices;
 };
 
@@ -138,6 +156,7 @@ const CanonicalFaces<D>& canonical_faces(bool apex_only) {
       CanonicalFace<D> c;
       c.dim = f.dim;
       c.mask = f.mask;
+      c.facets = f.facets;
       c.first = f.verts[0];
       // Greedy spanning set of lin F.
       Eigen::Matrix<double, D, Eigen::Dynamic> basis(D, 0);
@@ -159,6 +178,32 @@ const CanonicalFaces<D>& canonical_faces(bool apex_only) {
       c.complement = q.rightCols(D - f.dim);
       c.projected = c.complement.transpose() * (out.vertices.colwise() - out.vertices.col(c.first));
       out.by_dim[static_cast<std::size_t>(f.dim)].push_back(std::move(c));
+    }
+    out.classes_by_dim.resize(7);
+    for (std::size_t dim = 0; dim < 7; ++dim) {
+      const auto& fs = out.by_dim[dim];
+      auto span_of = [&](const CanonicalFace<D>& f) {
+        Eigen::MatrixXd m(D, static_cast<Eigen::Index>(dim));
+        for (std::size_t k = 0; k < dim; ++k) m.col(static_cast<Eigen::Index>(k)) = out.vertices.col(f.span[k]) - out.vertices.col(f.first);
+        return m;
+      };
+      for (std::size_t i = 0; i < fs.size(); ++i) {
+        bool placed = false;
+        if (dim == 0 && !out.classes_by_dim[dim].empty()) {  // lin of a vertex is {0}: one class
+          out.classes_by_dim[dim][0].push_back(static_cast<int>(i));
+          continue;
+        }
+        for (auto& cls : out.classes_by_dim[dim]) {
+          Eigen::MatrixXd both(D, static_cast<Eigen::Index>(2 * dim));
+          both << span_of(fs[static_cast<std::size_t>(cls[0])]), span_of(fs[i]);
+          if (Eigen::FullPivLU<Eigen::MatrixXd>(both).rank() == static_cast<Eigen::Index>(dim)) {
+            cls.push_back(static_cast<int>(i));
+            placed = true;
+            break;
+          }
+        }
+        if (!placed) out.classes_by_dim[dim].push_back({static_cast<int>(i)});
+      }
     }
     return out;
   };
@@ -191,85 +236,208 @@ inline Eigen::Matrix<double, K, 1> generalised_cross(const std::array<Eigen::Mat
 
 // Pairs (F of P with dim a, G of Q with dim target - a), in P's canonical coordinates:
 // zq = T_P^{-1} * (Q's vertices). Accepted normals are returned in P's canonical coordinates.
+// Normal-cone pruning (exact). A pair (F, G) can give a facet F + G of P + Q only if some
+// direction c in N_P(F) = cone{a_j : j in facets(F)} is maximised over Q by all of G. If a Q
+// vertex w beats a Q vertex v along every generator a_j (a_j.(w - v) > tol), it beats v for
+// every c in the cone (a non-negative combination), so v is in no face Q maximises over N_P(F):
+// every G containing v is skipped. Same with the roles swapped (N_Q(G) against P's vertices).
+// The tolerance only keeps more pairs (never drops a true one): extra pairs are harmless.
+struct Reach {
+  // beats[j][v]: vertices w of the other polytope with a_j.w > a_j.v + tol.
+  std::array<std::array<std::uint32_t, 25>, 13> beats{};
+  bool enabled = false;
+  void build(const Eigen::Matrix<double, 6, 25>& other, const std::vector<Eigen::Matrix<double, 6, 1>>& normals) {
+    enabled = true;
+    for (std::size_t j = 0; j < normals.size(); ++j) {
+      const Eigen::Matrix<double, 1, 25> vals = normals[j].transpose() * other;
+      const double tol = 1e-9 * std::max(1.0, vals.cwiseAbs().maxCoeff());
+      for (int v = 0; v < 25; ++v) {
+        std::uint32_t m = 0;
+        for (int w = 0; w < 25; ++w)
+          if (vals[w] > vals[v] + tol) m |= 1u << w;
+        beats[j][static_cast<std::size_t>(v)] = m;
+      }
+    }
+  }
+  // Vertices of the other polytope that some direction of cone{a_j : j in facets} may select.
+  [[nodiscard]] std::uint32_t reachable(std::uint32_t facets) const {
+    if (!enabled || facets == 0) return ~0u;
+    std::uint32_t out = 0;
+    for (int v = 0; v < 25; ++v) {
+      std::uint32_t acc = ~0u;
+      for (std::uint32_t f = facets; f != 0 && acc != 0; f &= f - 1) acc &= beats[static_cast<std::size_t>(__builtin_ctz(f))][static_cast<std::size_t>(v)];
+      if (acc == 0) out |= 1u << v;
+    }
+    return out;
+  }
+};
+
+// max over K0's vertices of c.z (the apex gives 0), in closed form: K0's base vertices are
+// (1, +-e_a, +-e_b), so the maximum is c_0 + max(|c_1|, |c_2|) + max(|c_3|, |c_4|, |c_5|).
+// For D = 7 (the lifted eps construction) every vertex has z_6 = 0 and c_6 does not enter.
+template <class V>
+inline double k0_support(const V& c) {
+  const double base = c[0] + std::max(std::abs(c[1]), std::abs(c[2])) +
+                      std::max({std::abs(c[3]), std::abs(c[4]), std::abs(c[5])});
+  return base > 0 ? base : 0.0;
+}
+
 template <int D, int K>
-void pairs_with_complement(const CanonicalFaces<D>& faces, const Eigen::Matrix<double, D, 25>& zq, int a, int target,
-                           double tol_q, std::vector<VecD<D>>& out) {
+void pairs_with_complement(const CanonicalFaces<D>& faces, const Eigen::Matrix<double, D, 25>& zq,
+                           const Eigen::Matrix<double, D, D>& zmap_t, int a, int target, double tol_q,
+                           const Reach& reach_q, const std::vector<std::uint32_t>& reach_p_of_g,
+                           std::vector<VecD<D>>& out) {
   static_assert(K >= 1 && K <= 4);
-  constexpr double tol_p = 1e-9;  // canonical P coordinates are O(1)
+  constexpr double tol_p = 1e-9;  // canonical P coordinates are O(1), |c| = 1
   const int b = target - a;
+  const auto& gs = faces.by_dim[static_cast<std::size_t>(b)];
+  const auto& classes = faces.classes_by_dim[static_cast<std::size_t>(b)];
+  std::array<int, 64> live{};
   for (const CanonicalFace<D>& F : faces.by_dim[static_cast<std::size_t>(a)]) {
-    const Eigen::Matrix<double, D, K> C = F.complement;
-    const Eigen::Matrix<double, K, 25> RQ = C.transpose() * zq;
-    const Eigen::Matrix<double, K, 25> RP = F.projected;
-    for (const CanonicalFace<D>& G : faces.by_dim[static_cast<std::size_t>(b)]) {
+    const std::uint32_t reach_f = reach_q.reachable(F.facets);
+    const Eigen::Matrix<double, D, K>& C = F.complement;
+    Eigen::Matrix<double, K, 25> RQ;
+    bool rq_ready = false;
+    const VecD<D> zf = faces.vertices.col(F.first);
+    for (const auto& cls : classes) {
+      int nlive = 0;
+      for (int gi : cls)
+        if ((gs[static_cast<std::size_t>(gi)].mask & ~reach_f) == 0 && (F.mask & ~reach_p_of_g[static_cast<std::size_t>(gi)]) == 0)
+          live[static_cast<std::size_t>(nlive++)] = gi;
+      if (nlive == 0) continue;
+      if (!rq_ready) {
+        RQ.noalias() = C.transpose() * zq;
+        rq_ready = true;
+      }
+      // Candidate normal: orthogonal to lin F (inside the complement C) and to lin G.
+      const CanonicalFace<D>& G0 = gs[static_cast<std::size_t>(cls[0])];
       std::array<Eigen::Matrix<double, K, 1>, 3> d;
       double len_product = 1.0;
       for (int k = 0; k < b; ++k) {
-        d[static_cast<std::size_t>(k)] = RQ.col(G.span[static_cast<std::size_t>(k)]) - RQ.col(G.first);
+        d[static_cast<std::size_t>(k)] = RQ.col(G0.span[static_cast<std::size_t>(k)]) - RQ.col(G0.first);
         len_product *= d[static_cast<std::size_t>(k)].norm();
       }
       Eigen::Matrix<double, K, 1> ny = generalised_cross<K>(d);
       const double len = ny.norm();
       if (!(len > 1e-9 * len_product)) continue;  // lin F and lin G not independent
       ny /= len;
-      // F must maximise +ny or -ny over P.
-      int sign = 0;
-      bool conflict = false;
-      for (int v = 0; v < 25 && !conflict; ++v) {
-        if (F.mask & (1u << v)) continue;
-        const double x = ny.dot(RP.col(v));
-        if (x > tol_p) {
-          conflict = sign > 0;
-          sign = -1;
-        } else if (x < -tol_p) {
-          conflict = sign < 0;
-          sign = 1;
+      const VecD<D> c0 = C * ny;
+      const double at_f = c0.dot(zf);
+      for (int sgn = 1; sgn >= -1; sgn -= 2) {
+        // F must maximise c = sgn * c0 over P (closed form of the 25-vertex test).
+        const VecD<D> c = sgn * c0;
+        if (k0_support(c) - sgn * at_f > tol_p) continue;
+        // Some live member G must maximise c over Q: c.zq_w = (Z^T c).z0_w with zq = Z z0.
+        const VecD<D> cq = zmap_t * c;
+        const double hq = k0_support(cq);
+        for (int i = 0; i < nlive; ++i) {
+          const CanonicalFace<D>& G = gs[static_cast<std::size_t>(live[static_cast<std::size_t>(i)])];
+          if (hq - cq.dot(faces.vertices.col(G.first)) <= tol_q) {
+            out.push_back(c);
+            break;
+          }
         }
-      }
-      if (conflict) continue;
-      for (int s = 1; s >= -1; s -= 2) {
-        if (sign != 0 && s != sign) continue;
-        const Eigen::Matrix<double, K, 1> n = s * ny;
-        const Eigen::Matrix<double, 1, 25> vals = n.transpose() * RQ;
-        if (vals.maxCoeff() - vals[G.first] <= tol_q) out.push_back(C * n);
       }
     }
   }
 }
 
+// zmap: Q's vertices in P's canonical coordinates are zq = zmap * z0; zq6/zp6: the 6-D vertex
+// sets for the normal-cone pruning (nullptr: no pruning).
 template <int D>
-void enumerate_pairs(const Eigen::Matrix<double, D, 25>& zq, int target, int min_a, bool apex_only, double tol_q,
+void enumerate_pairs(const Eigen::Matrix<double, D, D>& zmap, const Eigen::Matrix<double, 6, 25>* zq6,
+                     const Eigen::Matrix<double, 6, 25>* zp6, int target, int min_a, bool apex_only, double tol_q,
                      std::vector<VecD<D>>& out) {
   const CanonicalFaces<D>& faces = canonical_faces<D>(apex_only);
+  const Eigen::Matrix<double, D, 25> zq = zmap * faces.vertices;
+  const Eigen::Matrix<double, D, D> zmap_t = zmap.transpose();
+  Reach reach_q, reach_p;
+  if (zq6 && zp6) {
+    reach_q.build(*zq6, canonical_lattice().facet_normals);
+    reach_p.build(*zp6, canonical_lattice().facet_normals);
+  }
+  std::vector<std::uint32_t> reach_p_of_g;
   for (int a = min_a; a <= target; ++a) {
+    const auto& gs = faces.by_dim[static_cast<std::size_t>(target - a)];
+    reach_p_of_g.resize(gs.size());
+    for (std::size_t gi = 0; gi < gs.size(); ++gi) reach_p_of_g[gi] = reach_p.reachable(gs[gi].facets);
     switch (D - a) {
-      case 1: pairs_with_complement<D, 1>(faces, zq, a, target, tol_q, out); break;
-      case 2: pairs_with_complement<D, 2>(faces, zq, a, target, tol_q, out); break;
-      case 3: pairs_with_complement<D, 3>(faces, zq, a, target, tol_q, out); break;
-      case 4: pairs_with_complement<D, 4>(faces, zq, a, target, tol_q, out); break;
+      case 1: pairs_with_complement<D, 1>(faces, zq, zmap_t, a, target, tol_q, reach_q, reach_p_of_g, out); break;
+      case 2: pairs_with_complement<D, 2>(faces, zq, zmap_t, a, target, tol_q, reach_q, reach_p_of_g, out); break;
+      case 3: pairs_with_complement<D, 3>(faces, zq, zmap_t, a, target, tol_q, reach_q, reach_p_of_g, out); break;
+      case 4: pairs_with_complement<D, 4>(faces, zq, zmap_t, a, target, tol_q, reach_q, reach_p_of_g, out); break;
       default: break;
     }
   }
 }
+
+// Duplicate unit normals (one facet is reached from several face pairs) are dropped with a key
+// rounded to 1e-10, as the reference does; a split across a rounding boundary only keeps a
+// harmless duplicate.
+class NormalSet {
+ public:
+  void clear() {
+    if (slots_.empty()) slots_.assign(kSize, 0);
+    for (std::uint32_t i : used_) slots_[i] = 0;
+    used_.clear();
+    keys_.clear();
+  }
+  bool insert(const Vec6& n) {
+    std::array<long long, 6> key{};
+    std::uint64_t h = 1469598103934665603ull;
+    for (int d = 0; d < 6; ++d) {
+      key[static_cast<std::size_t>(d)] = static_cast<long long>(std::floor(n[d] * 1e10 + 0.5));
+      h = (h ^ static_cast<std::uint64_t>(key[static_cast<std::size_t>(d)])) * 1099511628211ull;
+    }
+    if (used_.size() * 2 > kSize) return true;  // table full: keep (a harmless duplicate)
+    for (auto i = static_cast<std::uint32_t>(h & (kSize - 1));; i = (i + 1) & (kSize - 1)) {
+      if (slots_[i] == 0) {
+        keys_.push_back(key);
+        slots_[i] = static_cast<std::uint32_t>(keys_.size());
+        used_.push_back(i);
+        return true;
+      }
+      if (keys_[slots_[i] - 1] == key) return false;
+    }
+  }
+
+ private:
+  static constexpr std::uint32_t kSize = 1u << 14;
+  std::vector<std::uint32_t> slots_;  // 0 = empty, else 1 + index into keys_
+  std::vector<std::uint32_t> used_;
+  std::vector<std::array<long long, 6>> keys_;
+};
 
 }  // namespace
 
 std::vector<Vec6> minkowski_facet_normals(const GraspGeometry& g) {
   // Side p: faces of A_p against faces of A_q, in A_p's canonical coordinates.
   std::vector<Vec6> out;
-  out.reserve(8192);
+  out.reserve(2048);
   thread_local std::vector<VecD<6>> local;  // reused: avoids page faults on every grasp
+  thread_local NormalSet seen;
+  seen.clear();
   const Eigen::Matrix<double, 6, 25>& z0 = canonical_faces<6>(false).vertices;
+  // zmaps[p] = T_p^{-1} T_q: the other finger's canonical coordinates in finger p's.
+  std::array<Mat6, 2> zmaps;
+  std::array<Eigen::Matrix<double, 6, 25>, 2> zs;
+  for (int p = 0; p < 2; ++p) {
+    const Eigen::PartialPivLU<Mat6> lu(g.contact_map[static_cast<std::size_t>(p)]);
+    zmaps[static_cast<std::size_t>(p)] = lu.solve(g.contact_map[static_cast<std::size_t>(1 - p)]);
+    zs[static_cast<std::size_t>(p)] = zmaps[static_cast<std::size_t>(p)] * z0;
+  }
   for (int p = 0; p < 2; ++p) {
     const Mat6& tp = g.contact_map[static_cast<std::size_t>(p)];
-    const Mat6& tq = g.contact_map[static_cast<std::size_t>(1 - p)];
-    const Eigen::PartialPivLU<Mat6> lu(tp);
-    const Eigen::Matrix<double, 6, 25> zq = lu.solve(tq * z0);
+    const Eigen::Matrix<double, 6, 25>& zq = zs[static_cast<std::size_t>(p)];
     const double tol_q = 1e-9 * std::max(1.0, zq.cwiseAbs().maxCoeff());
     local.clear();
-    enumerate_pairs<6>(zq, 5, 3, false, tol_q, local);
+    enumerate_pairs<6>(zmaps[static_cast<std::size_t>(p)], &zq, &zs[static_cast<std::size_t>(1 - p)], 5, 3, false, tol_q, local);
     const Mat6 back = tp.inverse().transpose();  // canonical normal c -> T_P^{-T} c
-    for (const VecD<6>& c : local) out.push_back(back * c);
+    for (const VecD<6>& c : local) {
+      Vec6 n = back * c;
+      n.normalize();
+      if (seen.insert(n)) out.push_back(n);
+    }
   }
   return out;
 }
@@ -296,10 +464,11 @@ std::vector<Vec6> union_facet_normals(const GraspGeometry& g) {
     const auto& tp = lifted[static_cast<std::size_t>(p)];
     const auto& tq = lifted[static_cast<std::size_t>(1 - p)];
     const Eigen::PartialPivLU<Eigen::Matrix<double, 7, 7>> lu(tp);
-    const Eigen::Matrix<double, 7, 25> zq = lu.solve(tq * z0);
+    const Eigen::Matrix<double, 7, 7> zmap = lu.solve(tq);
+    const Eigen::Matrix<double, 7, 25> zq = zmap * z0;
     const double tol_q = 1e-9 * std::max(1.0, zq.cwiseAbs().maxCoeff());
     local.clear();
-    enumerate_pairs<7>(zq, 6, p == 0 ? 3 : 4, true, tol_q, local);
+    enumerate_pairs<7>(zmap, nullptr, nullptr, 6, p == 0 ? 3 : 4, true, tol_q, local);
     const Eigen::Matrix<double, 7, 7> back = tp.inverse().transpose();
     for (const VecD<7>& c : local) {
       const VecD<7> n = back * c;

@@ -27,9 +27,14 @@ std::string vec_field(const char* name, std::size_t i, const char* what) {
 }  // namespace
 
 double GraspGeometry::support_contact_set(const Vec6& w) const {
+  // W_i = T_i * {(1, +-e_a, +-e_b) : a in {t, b}, b in {u, t, b}} (canonical base vertices), so
+  // max_omega w.omega = c_0 + max(|c_1|, |c_2|) + max(|c_3|, |c_4|, |c_5|) with c = T_i^T w:
+  // the same maximum as over the 24 columns, in 36 multiplications.
   double h = 0.0;
-  for (const Mat6X& wi : mapped_base) {
-    const double m = (wi.transpose() * w).maxCoeff();
+  for (const Mat6& t : contact_map) {
+    const Vec6 c = t.transpose() * w;
+    const double m = c[0] + std::max(std::abs(c[1]), std::abs(c[2])) +
+                     std::max({std::abs(c[3]), std::abs(c[4]), std::abs(c[5])});
     if (m > 0) h += m;
   }
   return fbar * h;

@@ -110,6 +110,10 @@ double ferrari_canny_l1(const GraspGeometry& g, Method method);
 /// Cheap upper bound on s: min over `directions` (and the per-finger facet normals) of
 /// h_C'(n) - h_E(n). Valid in every case (spec §5 / issue 3 "bounds for ranking").
 double robustness_upper_bound(const GraspGeometry& g, const std::vector<Vec6>& directions);
+/// A direction expressed in the task box's axes, and back: binding normals carried from one grasp
+/// to the next this way stay near-binding when the box frame follows the grasp (`grasp`).
+inline Vec6 direction_in_box_frame(const GraspGeometry& g, const Vec6& n) { return g.box_axes.transpose() * n; }
+inline Vec6 direction_from_box_frame(const GraspGeometry& g, const Vec6& n) { return g.box_axes * n; }
 /// Same for k: min over directions with h_E(n) > 0 of h_C'(n) / h_E(n).
 double scaling_upper_bound(const GraspGeometry& g, const std::vector<Vec6>& directions);
 
