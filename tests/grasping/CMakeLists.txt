@@ -1,3 +1,9 @@
 pilegrasp_add_test(test_grasping SOURCES test_grasping.cpp LIBS pilegrasp_grasping TIMEOUT 120)
 # The last test case loads the plugin library from the build tree.
 add_dependencies(test_grasping pilegrasp_grasping_plugins)
+
+# The dust pan of Fig. 8 through the paper's index: a test may link two algorithm libraries
+# (plugins never depend on each other); only when the quality component is in this build.
+if(TARGET pilegrasp_quality)
+  pilegrasp_add_test(test_dust_pan_ranking SOURCES test_dust_pan_ranking.cpp LIBS pilegrasp_grasping pilegrasp_quality TIMEOUT 60)
+endif()
