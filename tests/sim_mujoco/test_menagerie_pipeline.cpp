@@ -69,3 +69,22 @@ TEST_CASE("measure: paper11 objects alone, primitive vs menagerie hand", "[.meas
               << " | " << line);
   }
 }
+
+// Measurement (by hand: test_sim_menagerie_pipeline "[.measure_pile]"): one 11-object paper11
+// pile (seed 1), 15 attempts at most, with each hand.
+TEST_CASE("measure: one paper11 pile, primitive vs menagerie hand", "[.measure_pile]") {
+  for (const char* file : {"sim_paper.yaml", "sim_paper_menagerie.yaml"}) {
+    const std::uint64_t seed = 1;
+    Host host = load_host(std::string(PILEGRASP_SOURCE_DIR) + "/configs/" + file, {"loop.max_attempts=15"}, {PILEGRASP_PLUGIN_BUILD_DIR});
+    Pipeline pipeline = build_pipeline(host, seed);
+    Devices devices = build_devices(host, seed);
+    REQUIRE(devices.cell->reset(seed));
+    REQUIRE(devices.gripper->activate());
+    PickLoop loop(pipeline, devices, *host.config.gripper, host.config.loop);
+    const RunSummary s = loop.run();
+    std::string outcomes;
+    for (const auto& a : loop.attempts()) outcomes += std::string(to_string(a.outcome)) + " ";
+    WARN(file << ": removed " << s.removed << "/" << s.objects << " in " << s.attempts << " attempts, success " << s.grasp_success
+              << ", stop " << to_string(s.stop_reason) << " | " << outcomes);
+  }
+}
