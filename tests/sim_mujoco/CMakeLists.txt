@@ -1,4 +1,4 @@
-pilegrasp_add_test(test_sim_mujoco SOURCES test_sim.cpp LIBS pilegrasp_sim TIMEOUT 240 LABELS sim)
+pilegrasp_add_test(test_sim_mujoco SOURCES test_sim.cpp LIBS pilegrasp_sim TIMEOUT 600 LABELS sim)  # 227 s seen at load 14
 pilegrasp_add_test(test_sim_probe SOURCES test_probe.cpp LIBS pilegrasp_sim TIMEOUT 180 LABELS sim)
 pilegrasp_add_test(test_sim_menagerie SOURCES test_menagerie.cpp LIBS pilegrasp_sim TIMEOUT 120 LABELS sim)
 
