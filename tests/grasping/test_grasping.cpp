@@ -569,8 +569,11 @@ TEST_CASE("own-object test: a ragged contour of a straight-sided object is no bu
   };
   // The old behaviour: nothing survives.
   CHECK(survivors({.include_own_object = true, .own_object_tolerance = 0.0}) == 0);
-  // The default tolerance ignores material within 3 mm of the contour: chords across the strip survive.
-  CHECK(survivors({.include_own_object = true}) > 0);
+  // Ignoring material within 3 mm of the contour keeps chords across the strips. (The default
+  // is 1 mm: at 2-3 mm the pads of the tape roll's off-centre chords came down on its outer
+  // wall again in the precondition test; docs/results.md.)
+  CHECK(survivors({.include_own_object = true, .own_object_tolerance = 0.003}) > 0);
+  CHECK(survivors({.include_own_object = true}) <= survivors({.include_own_object = true, .own_object_tolerance = 0.003}));
 }
 
 TEST_CASE("the tolerant own-object test still rejects pads on a real bulge") {

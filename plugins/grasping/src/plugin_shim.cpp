@@ -61,7 +61,7 @@ class FingerCollisionFilter final : public pilegrasp::GraspFilter {
   static ParamSchema schema() {
     return {ParamBuilder("include_own_object").boolean(false)
                 .doc("also reject pads landing on the grasped object's own material (non-convex shapes)"),
-            ParamBuilder("own_object_tolerance").number(0.003).range(0.0, 0.05).unit("m")
+            ParamBuilder("own_object_tolerance").number(0.001).range(0.0, 0.05).unit("m")
                 .doc("the own-object test ignores material within this distance of the object's contour "
                      "(segmentation staircase / noise, not a bulge)")};
   }

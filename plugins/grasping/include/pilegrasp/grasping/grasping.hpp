@@ -48,8 +48,9 @@ struct FingerCollisionOptions {
   bool include_own_object = false;
   /// m. The own-object test ignores the grasped object's material within this distance of
   /// its contour (the polygon is eroded by it): contour detail from the segmentation (a
-  /// straight side traced as a staircase of a few mm) is not a bulge a pad lands on.
-  double own_object_tolerance = 0.003;
+  /// straight side traced as a staircase of a few mm) is not a bulge a pad lands on. 1 mm
+  /// by default: 2-3 mm let the pads of a tape roll's off-centre chords land on its wall.
+  double own_object_tolerance = 0.001;
 };
 /// Rejects ("finger_collision: finger K overlaps object N (penetration P m)") hypotheses whose
 /// pad footprint meets the polygon of an object rising above the pad bottom.
