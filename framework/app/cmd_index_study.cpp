@@ -525,7 +525,11 @@ int run_study(const StudyOptions& o, const GlobalOptions& globals) {
   }
   if (o.grasps < 1) throw InputError("--grasps must be >= 1");
   const int jobs = std::clamp(o.jobs, 1, 16);
-  const int placements = (o.grasps + s.grasps_per_object - 1) / s.grasps_per_object;
+  // Placements are added in rounds until N grasps exist: some objects leave fewer than
+  // grasps_per_object hypotheses after the filters. Grasps are then taken in placement order,
+  // so the result does not depend on which job finished first.
+  int placements = (o.grasps + s.grasps_per_object - 1) / s.grasps_per_object;
+  const int max_placements = 4 * placements + 16;
   std::vector<std::unique_ptr<Worker>> workers;
   for (int j = 0; j < jobs; ++j) {
     auto w = std::make_unique<Worker>();
@@ -540,11 +544,13 @@ int run_study(const StudyOptions& o, const GlobalOptions& globals) {
   }
   const GripperDescription gripper = *host.config.gripper;
   std::vector<PlacementRecord> records(static_cast<std::size_t>(placements));
+  int round_begin = 0;
   std::atomic<int> next{0}, done{0}, grasps_done{0};
   std::mutex log_mutex;
   const auto t0 = std::chrono::steady_clock::now();
   auto work = [&](Worker& w) {
     for (int p = next++; p < placements; p = next++) {
+      if (p < round_begin) continue;
       try {
         records[static_cast<std::size_t>(p)] = run_placement(w, s, gripper, p, o.seed * 100003ULL + static_cast<std::uint64_t>(p));
       } catch (const std::exception& e) {
@@ -561,10 +567,22 @@ int run_study(const StudyOptions& o, const GlobalOptions& globals) {
                 << "), " << grasps_done << " grasps in " << static_cast<int>(el) << " s\n";
     }
   };
-  std::vector<std::thread> threads;
-  for (int j = 1; j < jobs; ++j) threads.emplace_back(work, std::ref(*workers[static_cast<std::size_t>(j)]));
-  work(*workers[0]);
-  for (auto& t : threads) t.join();
+  for (;;) {
+    next = round_begin;
+    std::vector<std::thread> threads;
+    for (int j = 1; j < jobs; ++j) threads.emplace_back(work, std::ref(*workers[static_cast<std::size_t>(j)]));
+    work(*workers[0]);
+    for (auto& t : threads) t.join();
+    const int have = grasps_done.load();
+    if (have >= o.grasps || placements >= max_placements) break;
+    const double per_placement = std::max(1.0, static_cast<double>(have) / placements);
+    const int more = std::max(1, static_cast<int>(std::ceil((o.grasps - have) / per_placement)));
+    round_begin = placements;
+    placements = std::min(max_placements, placements + more);
+    records.resize(static_cast<std::size_t>(placements));
+    std::cerr << "index-study: " << have << " of " << o.grasps << " grasps after " << round_begin << " placements, adding "
+              << placements - round_begin << "\n";
+  }
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 
   std::vector<const GraspRecord*> grasps;

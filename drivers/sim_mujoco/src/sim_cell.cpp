@@ -230,6 +230,7 @@ void SimCell::build_pile(std::uint64_t seed) {
   scene_.clear();
   rebuild(objects, poses, true, centre, top + 0.02);
   pile_seed_ = seed;
+  scene_seed_ = seed;
   SimWorld& w = *world_;
   step(s.wall_release_time);
   for (int g : w.drop_wall_geoms) w.m->geom_contype[g] = w.m->geom_conaffinity[g] = 0;
@@ -245,12 +246,14 @@ void SimCell::load_scene(const std::vector<ObjectPlacement>& placements, double 
   }
   rebuild(objects, poses, false, Eigen::Vector2d::Zero(), 0.0);
   scene_ = placements;
+  scene_seed_ = 0;  // a caller-given scene; place_single_object sets its own seed after this
   pile_seed_.reset();
   step(settle_s);
 }
 
 void SimCell::rebuild(const std::vector<ObjectSpec>& objects, const std::vector<Pose>& poses, bool with_drop_box,
                       const Eigen::Vector2d& drop_centre, double drop_wall_height) {
+  ++scene_generation_;
   WorldLayout layout;
   layout.objects = objects;
   layout.poses = poses;

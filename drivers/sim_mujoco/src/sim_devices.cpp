@@ -59,7 +59,6 @@ void SimKinect::do_configure(const Parameters& p) {
   noise_.edge_dropout = p.get_double("edge_dropout");
   noise_.max_incidence_deg = p.get_double("max_incidence_deg");
   noise_.colour_sigma = p.get_double("colour_noise");
-  rng_.seed(context().seed ^ 0x6b696e656374ULL);  // "kinect": its own stream
   const std::string dir = p.get_string("fakenect_dir");
   if (!dir.empty()) {
     try {
@@ -71,6 +70,11 @@ void SimKinect::do_configure(const Parameters& p) {
 }
 
 Result<RgbdFrame> SimKinect::do_grab(std::chrono::milliseconds /*deadline: rendering is bounded*/) {
+  if (cell_->scene_generation() != noise_generation_) {
+    // A new scene restarts the noise stream from the scene's seed ("kinect": its own stream).
+    rng_.seed(cell_->scene_seed() ^ 0x6b696e656374ULL);
+    noise_generation_ = cell_->scene_generation();
+  }
   cell_->render(render_, clean_);
   KinectImage image = apply_kinect_noise(clean_, render_.intrinsics, noise_, rng_);
   RgbdFrame frame;

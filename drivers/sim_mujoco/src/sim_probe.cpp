@@ -143,6 +143,7 @@ Status SimCell::place_single_object(const std::string& object_spec, std::uint64_
     // Dropped from just above its bounding sphere: it lands and rests in a random stable pose.
     t.translation() = Vec3(pos(rng), pos(rng), bounding_radius(chosen) + 0.003);
     load_scene({{chosen, Pose::from_isometry(t)}}, 0.0);
+    scene_seed_ = seed;
     settle(settings_.settle_time, 0.3);
   } catch (const std::exception& e) {
     return Status::error(ErrorCode::InvalidInput, std::string("sim_mujoco place_single_object: ") + e.what());

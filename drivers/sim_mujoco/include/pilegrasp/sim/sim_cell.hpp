@@ -116,6 +116,10 @@ class SimCell final : public Cell {
   [[nodiscard]] std::optional<Eigen::Vector3d> bin_position() const override;
   // Index-study probe (src/sim_probe.cpp).
   Status place_single_object(const std::string& object_spec, std::uint64_t seed) override;
+  /// The simulated camera seeds its noise from these, so a frame's noise depends on the scene
+  /// (its seed and the frames since it was built), not on which worker thread renders it.
+  [[nodiscard]] std::uint64_t scene_seed() const { return scene_seed_; }
+  [[nodiscard]] std::uint64_t scene_generation() const { return scene_generation_; }
   [[nodiscard]] std::optional<std::vector<TrueFootprint>> true_footprints() const override;
   Result<ProbeResult> probe_grasp(const GraspHypothesis& grasp, const ProbeOptions& options) override;
 
@@ -182,6 +186,8 @@ class SimCell final : public Cell {
   HandModelSettings hand_model_;
   std::unique_ptr<SimWorld> world_;
   std::optional<std::uint64_t> pile_seed_;
+  std::uint64_t scene_seed_ = 0;        ///< seed of the current pile or single-object placement
+  std::uint64_t scene_generation_ = 0;  ///< incremented whenever the scene is rebuilt
   std::vector<ObjectPlacement> scene_;  ///< when load_scene was used instead of a pile
   double last_settle_time_ = 0.0;
 };

@@ -31,6 +31,7 @@ class SimKinect final : public Camera {
   RenderSettings render_;
   KinectNoiseSettings noise_;
   std::mt19937_64 rng_;
+  std::uint64_t noise_generation_ = ~std::uint64_t{0};  ///< scene generation rng_ was seeded for
   std::unique_ptr<FakenectWriter> fakenect_;
   RenderBuffers clean_;
   std::vector<std::uint16_t> last_raw_;
