@@ -224,8 +224,10 @@ double pad_reach(const GripperDescription& gripper) {
   return std::hypot(gripper.approach_clearance + gripper.finger_thickness, 0.5 * gripper.finger_width);
 }
 
-GeometryPtr pad_geometry(const Geos& geos, const Polygon2d& footprint) {
-  // Hot path (two pads per hypothesis): our own four finite corners, no input checks.
+namespace {
+/// The pad's four corners, closed (first repeated last). Hot path: our own finite corners, no
+/// input checks.
+GEOSCoordSequence* closed_pad_sequence(const Geos& geos, const Polygon2d& footprint) {
   double xy[10];
   for (std::size_t i = 0; i < 5; ++i) {
     xy[2 * i] = footprint[i % 4].x();
@@ -233,19 +235,20 @@ GeometryPtr pad_geometry(const Geos& geos, const Polygon2d& footprint) {
   }
   GEOSCoordSequence* seq = GEOSCoordSeq_copyFromBuffer_r(geos.handle(), xy, 5, 0, 0);
   if (!seq) geos.fail("GEOSCoordSeq_copyFromBuffer");
+  return seq;
+}
+}  // namespace
+
+GeometryPtr pad_geometry(const Geos& geos, const Polygon2d& footprint) {
+  // Hot path: two pads per hypothesis.
+  GEOSCoordSequence* seq = closed_pad_sequence(geos, footprint);
   GEOSGeometry* shell = GEOSGeom_createLinearRing_r(geos.handle(), seq);
   if (!shell) geos.fail("GEOSGeom_createLinearRing");
   return geos.own(GEOSGeom_createPolygon_r(geos.handle(), shell, nullptr, 0), "GEOSGeom_createPolygon");
 }
 
 GeometryPtr pad_outline(const Geos& geos, const Polygon2d& footprint) {
-  double xy[10];
-  for (std::size_t i = 0; i < 5; ++i) {
-    xy[2 * i] = footprint[i % 4].x();
-    xy[2 * i + 1] = footprint[i % 4].y();
-  }
-  GEOSCoordSequence* seq = GEOSCoordSeq_copyFromBuffer_r(geos.handle(), xy, 5, 0, 0);
-  if (!seq) geos.fail("GEOSCoordSeq_copyFromBuffer");
+  GEOSCoordSequence* seq = closed_pad_sequence(geos, footprint);
   return geos.own(GEOSGeom_createLineString_r(geos.handle(), seq), "GEOSGeom_createLineString");
 }
 
