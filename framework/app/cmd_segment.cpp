@@ -79,9 +79,13 @@ int run_segment(const SegmentOptions& opt, const GlobalOptions& g) {
   fs::create_directories(out);
   std::vector<std::uint16_t> labels(static_cast<std::size_t>(frame.width()) * frame.height(), 0);
   for (const auto& o : objects) {
-    if (o.mask.data.size() != labels.size()) continue;
-    for (std::size_t i = 0; i < labels.size(); ++i)
-      if (o.mask.data[i]) labels[i] = static_cast<std::uint16_t>(o.id);
+    // Masks are stored over the object's rectangle; later objects overwrite earlier ones.
+    const Mask& m = o.mask;
+    if (m.width != frame.width() || m.height != frame.height() || !m.consistent()) continue;
+    for (int v = 0; v < m.roi_height; ++v)
+      for (int u = 0; u < m.roi_width; ++u)
+        if (m.data[static_cast<std::size_t>(v) * m.roi_width + u])
+          labels[static_cast<std::size_t>(v + m.roi_y) * frame.width() + (u + m.roi_x)] = static_cast<std::uint16_t>(o.id);
   }
   write_label_png((out / "labels.png").string(), labels, frame.width(), frame.height());
   {

@@ -110,8 +110,32 @@ TEST_CASE("a nudged object keeps its id but is changed; a removed one frees noth
 }
 
 TEST_CASE("mask IoU", "[perception][change]") {
-  Mask a{4, 1, {255, 255, 0, 0}}, b{4, 1, {0, 255, 255, 0}};
+  Mask a = Mask::full_frame(4, 1), b = Mask::full_frame(4, 1);
+  a.data = {255, 255, 0, 0};
+  b.data = {0, 255, 255, 0};
   CHECK(pp::mask_iou(a, b) == Approx(1.0 / 3.0));
   CHECK(pp::mask_iou(a, a) == Approx(1.0));
-  CHECK(pp::mask_iou(a, Mask{2, 1, {255, 255}}) == 0.0);
+  CHECK(pp::mask_iou(a, Mask::full_frame(2, 1, 255)) == 0.0);  // another frame size
+  // The same pixels stored over other rectangles give the same IoU.
+  Mask a_roi = Mask::region(4, 1, 0, 0, 2, 1, 255);   // pixels 0, 1
+  Mask b_roi = Mask::region(4, 1, 1, 0, 3, 1);        // pixels 1..3, of which 1 and 2 set
+  b_roi.data = {255, 255, 0};
+  CHECK(pp::mask_iou(a_roi, b_roi) == Approx(1.0 / 3.0));
+  CHECK(pp::mask_iou(a_roi, b) == Approx(1.0 / 3.0));
+  CHECK(pp::mask_iou(Mask::region(4, 1, 3, 0, 1, 1, 255), a_roi) == 0.0);  // disjoint rectangles
+}
+
+TEST_CASE("a mask stores only its rectangle", "[perception][change]") {
+  Mask m = Mask::region(10, 8, 3, 2, 4, 3);
+  REQUIRE(m.consistent());
+  CHECK(m.data.size() == 12);
+  m.at_roi(4, 3) = 255;
+  CHECK(m.at(4, 3) == 255);
+  CHECK(m.at(3, 2) == 0);
+  CHECK(m.at(0, 0) == 0);   // outside the rectangle reads as 0
+  CHECK(m.at(9, 7) == 0);
+  CHECK_FALSE(m.empty());
+  CHECK(Mask{}.empty());
+  m.roi_width = 8;  // would reach past the frame's right edge
+  CHECK_FALSE(m.consistent());
 }

@@ -34,9 +34,12 @@ std::vector<DetectedObject> segment_with(const fs::path& config, const RgbdFrame
 std::vector<std::uint32_t> label_image(const std::vector<DetectedObject>& objects, std::size_t pixels) {
   std::vector<std::uint32_t> labels(pixels, 0);
   for (const auto& o : objects) {
-    REQUIRE(o.mask.data.size() == pixels);
-    for (std::size_t i = 0; i < pixels; ++i)
-      if (o.mask.data[i]) labels[i] = static_cast<std::uint32_t>(o.id);
+    const Mask& m = o.mask;
+    REQUIRE(m.consistent());
+    REQUIRE(static_cast<std::size_t>(m.width) * m.height == pixels);
+    for (int v = m.roi_y; v < m.roi_y + m.roi_height; ++v)
+      for (int u = m.roi_x; u < m.roi_x + m.roi_width; ++u)
+        if (m.at(u, v)) labels[static_cast<std::size_t>(v) * m.width + u] = static_cast<std::uint32_t>(o.id);
   }
   return labels;
 }

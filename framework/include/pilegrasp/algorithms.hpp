@@ -45,7 +45,7 @@ class Segmenter : public PluginBase {
 struct ChangeReport {
   std::vector<int> changed_ids;   ///< objects of the current frame that need new hypotheses
   std::vector<int> kept_ids;      ///< objects matched to an unchanged previous object
-  Mask changed_region;            ///< 255 where the frames differ beyond noise
+  Mask changed_region;            ///< 255 where the frames differ beyond noise (read with at(u, v))
 };
 
 class ChangeDetector : public PluginBase {

@@ -21,13 +21,51 @@ struct CameraIntrinsics {
   double fx = 0, fy = 0, cx = 0, cy = 0;
 };
 
-/// A binary or label image, row-major, one byte per pixel.
+/// A binary or label image of a frame, one byte per pixel, stored only over a rectangle of
+/// interest: `width` x `height` is the frame, `data` holds the `roi_width` x `roi_height`
+/// rectangle at (`roi_x`, `roi_y`) row-major, and every pixel outside it is 0. Per-object masks
+/// stay as small as the object instead of frame-sized.
 struct Mask {
-  int width = 0;
-  int height = 0;
-  std::vector<std::uint8_t> data;
+  int width = 0;   ///< frame width, px
+  int height = 0;  ///< frame height, px
+  int roi_x = 0, roi_y = 0;            ///< top-left corner of the stored rectangle, frame px
+  int roi_width = 0, roi_height = 0;   ///< size of the stored rectangle (inside the frame)
+  std::vector<std::uint8_t> data;      ///< roi_width * roi_height, row-major
+
+  /// A mask covering the whole frame, every pixel `value`.
+  static Mask full_frame(int frame_width, int frame_height, std::uint8_t value = 0) {
+    return region(frame_width, frame_height, 0, 0, frame_width, frame_height, value);
+  }
+  /// A mask of a frame storing the given rectangle, every stored pixel `value`.
+  static Mask region(int frame_width, int frame_height, int x, int y, int w, int h, std::uint8_t value = 0) {
+    Mask m;
+    m.width = frame_width;
+    m.height = frame_height;
+    m.roi_x = x;
+    m.roi_y = y;
+    m.roi_width = w;
+    m.roi_height = h;
+    m.data.assign(static_cast<std::size_t>(w) * static_cast<std::size_t>(h), value);
+    return m;
+  }
   [[nodiscard]] bool empty() const { return data.empty(); }
-  [[nodiscard]] std::uint8_t at(int u, int v) const { return data[static_cast<std::size_t>(v) * width + u]; }
+  [[nodiscard]] bool in_roi(int u, int v) const {
+    return u >= roi_x && v >= roi_y && u < roi_x + roi_width && v < roi_y + roi_height;
+  }
+  /// The pixel at frame coordinates (u, v); 0 outside the stored rectangle.
+  [[nodiscard]] std::uint8_t at(int u, int v) const {
+    return in_roi(u, v) ? data[static_cast<std::size_t>(v - roi_y) * roi_width + (u - roi_x)] : 0;
+  }
+  /// Writable pixel at frame coordinates (u, v), which must lie inside the stored rectangle.
+  [[nodiscard]] std::uint8_t& at_roi(int u, int v) {
+    return data[static_cast<std::size_t>(v - roi_y) * roi_width + (u - roi_x)];
+  }
+  /// True when the stored rectangle lies inside the frame and `data` matches its size.
+  [[nodiscard]] bool consistent() const {
+    return roi_x >= 0 && roi_y >= 0 && roi_width >= 0 && roi_height >= 0 && roi_x + roi_width <= width &&
+           roi_y + roi_height <= height &&
+           data.size() == static_cast<std::size_t>(roi_width) * static_cast<std::size_t>(roi_height);
+  }
 };
 
 /// One RGB-D frame. Depth is in metres along the optical axis; invalid pixels are NaN.
@@ -63,7 +101,7 @@ struct DetectedObject {
   double top_height_m = 0.0;          ///< above the table
   double volume_m3 = 0.0;             ///< integral of height over the mask
   double confidence = 1.0;            ///< [0, 1]
-  Mask mask;                          ///< 255 where the object is, frame-sized
+  Mask mask;                          ///< 255 where the object is; stored over its bounding box
   bool changed = true;                ///< set by the change detector
 };
 

@@ -43,13 +43,11 @@ LabelImage depth_clusters(const RgbdFrame& frame, const TableView& view, const M
 void depth_clusters(const RgbdFrame& frame, const TableView& view, const Mask& object_mask,
                     const ClusterOptions& options, LabelImage& out) {
   const int w = frame.width(), h = frame.height();
-  out.width = w;
-  out.height = h;
-  out.count = 0;
-  out.data.assign(static_cast<std::size_t>(w) * h, 0);
-  const cv::Rect roi = detail::nonzero_bounds(detail::mask_view(object_mask), 0);
-  out.bounds = {roi.x, roi.y, roi.width, roi.height};
+  detail::reset_labels(out, w, h);
+  const cv::Rect roi = detail::nonzero_bounds(detail::mask_view(object_mask), 0) +
+                       cv::Point(object_mask.roi_x, object_mask.roi_y);
   if (roi.empty()) return;  // no object pixel: no clusters, a normal result
+  out.bounds = {roi.x, roi.y, roi.width, roi.height};
   const int rw = roi.width, rh = roi.height;
   const std::size_t n = static_cast<std::size_t>(rw) * rh;
   thread_local ClusterWorkspace ws;
@@ -63,7 +61,7 @@ void depth_clusters(const RgbdFrame& frame, const TableView& view, const Mask& o
     const std::size_t row = static_cast<std::size_t>(v + roi.y) * w + roi.x;
     for (int u = 0; u < rw; ++u) {
       const std::size_t i = row + u;
-      ws.valid[static_cast<std::size_t>(v) * rw + u] = object_mask.data[i] && valid_depth(frame.depth[i]);
+      ws.valid[static_cast<std::size_t>(v) * rw + u] = object_mask.at(u + roi.x, v + roi.y) && valid_depth(frame.depth[i]);
     }
   }
   const auto tol = static_cast<float>(options.tolerance), tol_slope = static_cast<float>(options.tolerance_per_metre);

@@ -215,14 +215,8 @@ std::vector<DetectedObject> objects_from_labels(const RgbdFrame& frame, const Ta
     const double valid_fraction = static_cast<double>(s.valid) / s.pixels;
     const double shared_fraction = s.boundary > 0 ? static_cast<double>(s.shared) / s.boundary : 0.0;
     o.confidence = std::clamp(valid_fraction * (1.0 - 0.5 * shared_fraction), 0.0, 1.0);
-    o.mask.width = w;
-    o.mask.height = h;
-    o.mask.data.assign(static_cast<std::size_t>(w) * h, 0);
-    for (int v = s.box.y; v < s.box.y + s.box.height; ++v)
-      for (int u = s.box.x; u < s.box.x + s.box.width; ++u) {
-        const std::size_t i = view.index(u, v);
-        if (labels.data[i] == l) o.mask.data[i] = 255;
-      }
+    // The mask is stored over the segment's bounding box only (the padded image without its pad).
+    o.mask = detail::to_mask(seg(cv::Rect(1, 1, s.box.width, s.box.height)), w, h, s.box.tl());
     objects.push_back(std::move(o));
   }
   std::stable_sort(objects.begin(), objects.end(),
@@ -236,12 +230,23 @@ LabelImage labels_from_objects(const std::vector<DetectedObject>& objects, int w
   out.width = width;
   out.height = height;
   out.data.assign(static_cast<std::size_t>(width) * height, 0);
+  int u0 = width, v0 = height, u1 = 0, v1 = 0;  // rectangle written, for `bounds`
   for (const auto& o : objects) {
-    if (o.mask.width != width || o.mask.height != height) continue;
-    for (std::size_t i = 0; i < out.data.size(); ++i)
-      if (o.mask.data[i]) out.data[i] = o.id;
+    const Mask& m = o.mask;
+    if (m.width != width || m.height != height || !m.consistent()) continue;
+    for (int v = 0; v < m.roi_height; ++v) {
+      const std::uint8_t* src = m.data.data() + static_cast<std::size_t>(v) * m.roi_width;
+      std::int32_t* dst = out.data.data() + static_cast<std::size_t>(v + m.roi_y) * width + m.roi_x;
+      for (int u = 0; u < m.roi_width; ++u)
+        if (src[u]) dst[u] = o.id;
+    }
     out.count = std::max(out.count, o.id);
+    if (m.roi_width > 0 && m.roi_height > 0) {
+      u0 = std::min(u0, m.roi_x); v0 = std::min(v0, m.roi_y);
+      u1 = std::max(u1, m.roi_x + m.roi_width); v1 = std::max(v1, m.roi_y + m.roi_height);
+    }
   }
+  out.bounds = u1 > u0 ? std::array<int, 4>{u0, v0, u1 - u0, v1 - v0} : std::array<int, 4>{0, 0, 0, 0};
   return out;
 }
 

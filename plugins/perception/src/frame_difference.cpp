@@ -51,23 +51,12 @@ Mask difference_mask(const RgbdFrame& previous, const RgbdFrame& current, const 
     }
     (void)n;
   }
-  return detail::to_mask(diff);
-}
-
-double mask_iou(const Mask& a, const Mask& b) {
-  if (a.width != b.width || a.height != b.height || a.data.size() != b.data.size()) return 0.0;
-  std::size_t inter = 0, uni = 0;
-  for (std::size_t i = 0; i < a.data.size(); ++i) {
-    const bool x = a.data[i] != 0, y = b.data[i] != 0;
-    inter += x && y;
-    uni += x || y;
-  }
-  return uni ? static_cast<double>(inter) / static_cast<double>(uni) : 0.0;
+  return detail::to_mask(diff, w, h);
 }
 
 namespace {
 
-/// Bounding box of a mask's set pixels; IoU and overlap loops only visit boxes.
+/// Bounding box (frame px) of a mask's set pixels; IoU and overlap loops only visit boxes.
 struct MaskBox {
   int u0 = 0, v0 = 0, u1 = -1, v1 = -1;  // inclusive; empty when u1 < u0
   std::size_t count = 0;
@@ -76,29 +65,46 @@ struct MaskBox {
 MaskBox mask_box(const Mask& m) {
   MaskBox b;
   b.u0 = m.width; b.v0 = m.height;
-  for (int v = 0; v < m.height; ++v)
-    for (int u = 0; u < m.width; ++u)
-      if (m.data[static_cast<std::size_t>(v) * m.width + u]) {
-        b.u0 = std::min(b.u0, u); b.u1 = std::max(b.u1, u);
-        b.v0 = std::min(b.v0, v); b.v1 = std::max(b.v1, v);
+  if (!m.consistent()) return {};
+  for (int v = 0; v < m.roi_height; ++v) {
+    const std::uint8_t* row = m.data.data() + static_cast<std::size_t>(v) * m.roi_width;
+    for (int u = 0; u < m.roi_width; ++u)
+      if (row[u]) {
+        b.u0 = std::min(b.u0, u + m.roi_x); b.u1 = std::max(b.u1, u + m.roi_x);
+        b.v0 = std::min(b.v0, v + m.roi_y); b.v1 = std::max(b.v1, v + m.roi_y);
         ++b.count;
       }
+  }
+  if (b.count == 0) return {};
   return b;
 }
 
+/// Set pixels common to both masks, visiting the overlap of the two boxes clipped to both
+/// stored rectangles (everything outside them is 0).
 std::size_t intersection(const Mask& a, const MaskBox& ba, const Mask& b, const MaskBox& bb) {
-  const int u0 = std::max(ba.u0, bb.u0), u1 = std::min(ba.u1, bb.u1);
-  const int v0 = std::max(ba.v0, bb.v0), v1 = std::min(ba.v1, bb.v1);
+  const int u0 = std::max({ba.u0, bb.u0, a.roi_x, b.roi_x});
+  const int u1 = std::min({ba.u1, bb.u1, a.roi_x + a.roi_width - 1, b.roi_x + b.roi_width - 1});
+  const int v0 = std::max({ba.v0, bb.v0, a.roi_y, b.roi_y});
+  const int v1 = std::min({ba.v1, bb.v1, a.roi_y + a.roi_height - 1, b.roi_y + b.roi_height - 1});
   std::size_t n = 0;
-  for (int v = v0; v <= v1; ++v)
-    for (int u = u0; u <= u1; ++u) {
-      const std::size_t i = static_cast<std::size_t>(v) * a.width + u;
-      n += a.data[i] && b.data[i];
-    }
+  for (int v = v0; v <= v1; ++v) {
+    const std::uint8_t* ra = a.data.data() + static_cast<std::size_t>(v - a.roi_y) * a.roi_width;
+    const std::uint8_t* rb = b.data.data() + static_cast<std::size_t>(v - b.roi_y) * b.roi_width;
+    for (int u = u0; u <= u1; ++u) n += ra[u - a.roi_x] && rb[u - b.roi_x];
+  }
   return n;
 }
 
 }  // namespace
+
+double mask_iou(const Mask& a, const Mask& b) {
+  if (a.width != b.width || a.height != b.height) return 0.0;
+  const MaskBox ba = mask_box(a), bb = mask_box(b);
+  if (ba.count + bb.count == 0) return 0.0;
+  const auto inter = static_cast<double>(ba.count && bb.count ? intersection(a, ba, b, bb) : 0);
+  return inter / (static_cast<double>(ba.count + bb.count) - inter);
+}
+
 
 ChangeReport detect_changes(const RgbdFrame* previous, const std::vector<DetectedObject>& previous_objects,
                             const RgbdFrame& current, std::vector<DetectedObject>& current_objects,
@@ -106,9 +112,7 @@ ChangeReport detect_changes(const RgbdFrame* previous, const std::vector<Detecte
   ChangeReport report;
   for (const auto& o : previous_objects) next_id = std::max(next_id, o.id + 1);
   if (previous == nullptr) {
-    report.changed_region.width = current.width();
-    report.changed_region.height = current.height();
-    report.changed_region.data.assign(current.depth.size(), 255);
+    report.changed_region = Mask::full_frame(current.width(), current.height(), 255);
     for (auto& o : current_objects) {
       o.id = next_id++;
       o.changed = true;
@@ -121,8 +125,7 @@ ChangeReport detect_changes(const RgbdFrame* previous, const std::vector<Detecte
   // Greedy one-to-one matching by decreasing mask IoU (only pairs at or above the threshold).
   struct Pair { double iou; std::size_t cur, prev; };
   std::vector<Pair> pairs;
-  const auto same_size = [&](const Mask& m) { return m.width == current.width() && m.height == current.height() &&
-                                                     m.data.size() == current.depth.size(); };
+  const auto same_size = [&](const Mask& m) { return m.width == current.width() && m.height == current.height(); };
   std::vector<MaskBox> cur_box(current_objects.size()), prev_box(previous_objects.size());
   for (std::size_t c = 0; c < current_objects.size(); ++c)
     if (same_size(current_objects[c].mask)) cur_box[c] = mask_box(current_objects[c].mask);

@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstring>
 
 namespace pilegrasp::perception {
 
@@ -62,17 +63,26 @@ Mask extract_object_mask(const RgbdFrame& frame, const TableView& view, const Ex
 
 void extract_object_mask(const RgbdFrame& frame, const TableView& view, const ExtractionOptions& options, Mask& out) {
   const int w = frame.width(), h = frame.height();
+  // The threshold pass writes the whole frame into `out`'s buffer (resize() keeps a reused
+  // buffer: no page faults), then the mask is cut down in place to the candidates' rectangle.
   out.width = w;
   out.height = h;
   out.data.resize(static_cast<std::size_t>(w) * h);  // every pixel is written below
-  cv::Mat mask = detail::mask_view(out);
+  cv::Mat mask(h, w, CV_8UC1, out.data.data());
   const auto lo = static_cast<float>(options.min_height), hi = static_cast<float>(options.max_height);
+  const bool bounded_workspace = std::isfinite(options.workspace.x_min) || std::isfinite(options.workspace.x_max) ||
+                                 std::isfinite(options.workspace.y_min) || std::isfinite(options.workspace.y_max);
   for (int v = 0; v < h; ++v) {
     auto* m = mask.ptr<std::uint8_t>(v);
-    for (int u = 0; u < w; ++u) {
-      const std::size_t i = view.index(u, v);
-      const float z = view.z[i];  // NaN for invalid depth: every comparison below is false
-      m[u] = (z > lo && z <= hi && options.workspace.contains(view.x[i], view.y[i])) ? 255 : 0;
+    const std::size_t row = view.index(0, v);
+    const float* zs = view.z.data() + row;
+    if (bounded_workspace) {
+      const float* xs = view.x.data() + row;
+      const float* ys = view.y.data() + row;
+      for (int u = 0; u < w; ++u)  // NaN for invalid depth: every comparison is false
+        m[u] = (zs[u] > lo && zs[u] <= hi && options.workspace.contains(xs[u], ys[u])) ? 255 : 0;
+    } else {
+      for (int u = 0; u < w; ++u) m[u] = (zs[u] > lo && zs[u] <= hi) ? 255 : 0;
     }
   }
   if (options.table_color.enabled) {
@@ -81,13 +91,25 @@ void extract_object_mask(const RgbdFrame& frame, const TableView& view, const Ex
   }
   // Morphology and the area filter only on the part of the frame that has candidates.
   const int margin = 2 * std::max(options.open_px, options.close_px) + 2;
-  const cv::Rect roi = detail::nonzero_bounds(mask, margin);
+  cv::Rect roi = detail::nonzero_bounds(mask, margin);
   if (!roi.empty()) {
     cv::Mat part = mask(roi);
     if (options.open_px > 0) cv::morphologyEx(part, part, cv::MORPH_OPEN, detail::disc(options.open_px));
     if (options.close_px > 0) cv::morphologyEx(part, part, cv::MORPH_CLOSE, detail::disc(options.close_px));
     remove_small_components(part, options.min_area_px);
+    roi = detail::nonzero_bounds(part, 0) + roi.tl();
   }
+  // Keep only the rectangle: rows move towards the front of the same buffer (never overlapping
+  // a row that is still to be read).
+  if (roi.empty()) roi = cv::Rect(0, 0, 0, 0);
+  for (int v = 0; v < roi.height; ++v)
+    std::memmove(out.data.data() + static_cast<std::size_t>(v) * roi.width,
+                 out.data.data() + view.index(roi.x, roi.y + v), static_cast<std::size_t>(roi.width));
+  out.data.resize(static_cast<std::size_t>(roi.width) * roi.height);
+  out.roi_x = roi.x;
+  out.roi_y = roi.y;
+  out.roi_width = roi.width;
+  out.roi_height = roi.height;
 }
 
 TableColorModel learn_table_color(const RgbdFrame& empty_table, const Mask& table_mask, double sigmas) {

@@ -201,20 +201,20 @@ LabelImage watershed_segments(const RgbdFrame& frame, const TableView& view, con
 void watershed_segments(const RgbdFrame& frame, const TableView& view, const Mask& object_mask,
                         const WatershedOptions& options, LabelImage& out) {
   const int w = frame.width(), h = frame.height();
-  out.width = w;
-  out.height = h;
-  out.count = 0;
-  out.data.assign(static_cast<std::size_t>(w) * h, 0);
-  const cv::Mat full_mask = detail::mask_view(object_mask);
-  const cv::Rect roi = detail::nonzero_bounds(full_mask, 2);
-  out.bounds = {roi.x, roi.y, roi.width, roi.height};
+  detail::reset_labels(out, w, h);
+  cv::Rect roi = detail::nonzero_bounds(detail::mask_view(object_mask), 0);
   if (roi.empty()) return;  // an all-black mask: no objects, a normal result
+  // Frame rectangle of the objects plus a background margin for the watershed's outer marker.
+  constexpr int kMargin = 2;
+  roi = cv::Rect(roi.x + object_mask.roi_x - kMargin, roi.y + object_mask.roi_y - kMargin, roi.width + 2 * kMargin,
+                 roi.height + 2 * kMargin) & cv::Rect(0, 0, w, h);
+  out.bounds = {roi.x, roi.y, roi.width, roi.height};
 
   // Scratch images of the mask's bounding rectangle, kept per thread: create() reuses them
   // when the size repeats, so a frame costs no allocation or page fault here.
-  thread_local cv::Mat grey, height, edges, strength, dx, dy, core, dist, region, seeds, markers, comp, flood;
+  thread_local cv::Mat mask, grey, height, edges, strength, dx, dy, core, dist, region, seeds, markers, comp, flood;
   thread_local cv::Mat channels[3];
-  const cv::Mat mask = full_mask(roi);
+  detail::mask_crop(object_mask, roi, mask);
   cv::cvtColor(detail::color_view(frame)(roi), grey, cv::COLOR_RGB2GRAY);
   height.create(roi.size(), CV_32FC1);
   for (int v = 0; v < roi.height; ++v) {
