@@ -92,7 +92,43 @@ HalfSpaces contact_set_facets(const GraspGeometry& g, Method method) {
   return h;
 }
 
+namespace {
+// EPA answers "inside" only with a clear margin; borderline, outside and lower-dimensional cases go
+// through the enumeration (and its QP), exactly as before.
+constexpr double kEpaInsideMargin = 1e-7;  // N; EPA's own error is <= 1e-10 of the point scale
+}  // namespace
+
+RobustnessResult equilibrium_robustness_warm(const GraspGeometry& g, const std::vector<Vec6>& warm_normals,
+                                             double stop_below) {
+  if (fast_applicable(g)) {
+    const detail::EpaResult e = detail::epa_contact_set(g, warm_normals, stop_below);
+    if (e.status == detail::EpaResult::Below) {
+      RobustnessResult r;
+      r.s = e.value;
+      r.proven_below = true;
+      r.binding_normal = e.normal;
+      return r;
+    }
+    if (e.status == detail::EpaResult::Converged && e.value > kEpaInsideMargin) {
+      RobustnessResult r;
+      r.s = e.value;
+      r.case_name = "inside";
+      r.rank = 6;
+      r.binding_normal = e.normal;
+      return r;
+    }
+  }
+  RobustnessResult r = equilibrium_robustness(g, Method::Fast, nullptr, false);
+  r.proven_below = r.s < stop_below;
+  return r;
+}
+
 RobustnessResult equilibrium_robustness(const GraspGeometry& g, Method method, const HalfSpaces* facets) {
+  if (method == Method::Fast && facets == nullptr) return equilibrium_robustness_warm(g, {}, -kInf);
+  return equilibrium_robustness(g, method, facets, false);
+}
+
+RobustnessResult equilibrium_robustness(const GraspGeometry& g, Method method, const HalfSpaces* facets, bool) {
   RobustnessResult r;
   r.rank = contact_set_rank(g, method);
   if (r.rank < 6) {
@@ -234,6 +270,11 @@ NetForceResult net_force(const GraspGeometry& g) {
 }
 
 double ferrari_canny_l1(const GraspGeometry& g, Method method) {
+  if (method == Method::Fast && fast_applicable(g)) {
+    // EPA on the 48 points; a converged positive value implies a full-dimensional hull around 0.
+    const detail::EpaResult e = detail::epa_union(g);
+    if (e.status == detail::EpaResult::Converged && e.value > 1e-9) return e.value;
+  }
   const Eigen::MatrixXd w = all_base_vectors(g);
   if (detail::numeric_rank(w) < 6) return 0.0;
   auto support = [&w](const Vec6& n) { return (w.transpose() * n).maxCoeff(); };

@@ -21,4 +21,20 @@ std::vector<Vec6> union_facet_normals(const GraspGeometry& g);
 
 int numeric_rank(const Eigen::MatrixXd& m);
 
+/// Expanding-polytope search (epa.cpp): min over unit n of h_P(n) - h_E(n), certified by an inner
+/// hull. Converged: `value` is exact (support-repaired, within 1e-10 of the scale); Below: some
+/// direction gave value < stop_below (s < stop_below proven); Failed: use the enumeration.
+struct EpaResult {
+  enum Status { Failed, Converged, Below } status = Failed;
+  double value = kInf;   ///< min over queried directions of h_P(n) - h_E(n) (an upper bound, exact when converged)
+  double lower = -kInf;  ///< inner-hull margin (a lower bound when E lies in P)
+  Vec6 normal = Vec6::Zero();
+  int points = 0;
+  int facets_created = 0;
+};
+/// P = C', E = the task box; `seeds`: warm-start directions (e.g. neighbours' binding normals).
+EpaResult epa_contact_set(const GraspGeometry& g, const std::vector<Vec6>& seeds, double stop_below);
+/// P = conv(W_1 U W_2), E = {0} (eps_L1).
+EpaResult epa_union(const GraspGeometry& g);
+
 }  // namespace pilegrasp::quality::detail

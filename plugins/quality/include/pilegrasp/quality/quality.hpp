@@ -85,11 +85,21 @@ struct RobustnessResult {
   int rank = 0;
   Vec6 binding_normal = Vec6::Zero();  ///< inside: the facet attaining s
   std::size_t facet_count = 0;
+  bool proven_below = false;  ///< equilibrium_robustness_warm only: s < stop_below proven, `s` is an upper bound
 };
 
 /// Equilibrium robustness s (spec §5).
 /// `facets`: a precomputed contact_set_facets(g, method) (rank 6 only), to share one hull.
+/// With `fast` and no precomputed facets, two-finger grasps use the expanding-polytope search
+/// (exact, see epa.cpp) and fall back to the face-pair enumeration for borderline/outside cases.
 RobustnessResult equilibrium_robustness(const GraspGeometry& g, Method method, const HalfSpaces* facets = nullptr);
+/// The same through the face-pair enumeration only (the last argument only selects this overload).
+RobustnessResult equilibrium_robustness(const GraspGeometry& g, Method method, const HalfSpaces* facets, bool enumeration);
+/// Exact s (method fast), warm-started from `warm_normals` (e.g. binding normals of neighbouring
+/// grasps), with early exit: once some direction proves s < stop_below the search stops and returns
+/// proven_below = true with `s` an upper bound below stop_below. Otherwise the result is exact.
+RobustnessResult equilibrium_robustness_warm(const GraspGeometry& g, const std::vector<Vec6>& warm_normals,
+                                             double stop_below = -kInf);
 
 /// Scaling factor k* (spec §6); +inf when E = {0}.
 double scaling_factor(const GraspGeometry& g, Method method, const HalfSpaces* facets = nullptr);
