@@ -287,6 +287,36 @@ TEST_CASE("an eleven-object pile gives about eleven objects", "[perception]") {
   for (std::size_t i = 0; i < objects.size(); ++i) CHECK(objects[i].id == static_cast<int>(i) + 1);
 }
 
+TEST_CASE("half-resolution watershed keeps full-resolution outlines", "[perception]") {
+  // downscale 2 floods 2x2 blocks; each mask pixel takes its block's segment, so a lone box's
+  // outline, centroid and footprint must stay within the full-resolution tolerances.
+  const Shape box = make_box(0.03, -0.02, 0.08, 0.05, 0.04, 0.3, kRed);
+  const Shape bottom = make_box(-0.12, 0.08, 0.12, 0.08, 0.03, 0.0, kBlue);
+  const Shape top = make_box(-0.11, 0.085, 0.05, 0.03, 0.02, 0.5, kYellow, bottom.top());
+  pp::TableWatershedOptions o;
+  o.watershed.downscale = 2;
+  const auto objects = pp::segment_table_watershed(render({box, bottom, top}, overhead_camera()).frame, o);
+  REQUIRE(objects.size() == 3);
+  const auto& b = nearest(objects, 0.03, -0.02);
+  CHECK(centroid_error(b, box) < 0.002);
+  CHECK(iou_with_truth(b, box) >= 0.9);
+  const auto& upper = nearest(objects, -0.11, 0.085);
+  CHECK(upper.top_height_m == Approx(0.05).margin(0.001));
+  CHECK(iou_with_truth(upper, top) >= 0.85);  // its border with the box below is quantised to 2 px
+  // Masks are stored over their bounding box only.
+  for (const auto& obj : objects) {
+    CHECK(obj.mask.consistent());
+    CHECK(obj.mask.roi_width < 200);
+    CHECK(obj.mask.at(0, 0) == 0);
+  }
+  RenderOptions ro;
+  ro.depth_noise_sd = 0.001;
+  ro.color_noise_sd = 2;
+  const auto pile = pp::segment_table_watershed(render(eleven_object_pile(), overhead_camera(), ro).frame, o);
+  CHECK(pile.size() >= 9);
+  CHECK(pile.size() <= 14);
+}
+
 TEST_CASE("bad frames are rejected with the field named", "[perception]") {
   auto scene = render({}, overhead_camera());
   scene.frame.depth.pop_back();

@@ -33,6 +33,21 @@ void BM_TableWatershed(benchmark::State& state) {
 }
 BENCHMARK(BM_TableWatershed)->Unit(benchmark::kMillisecond)->Repetitions(5)->ReportAggregatesOnly(true);
 
+// The watershed on 2x2 blocks (option downscale: 2; outlines stay full resolution).
+void BM_TableWatershedHalfRes(benchmark::State& state) {
+  const auto& frame = pile_frame();
+  pp::TableWatershedOptions o;
+  o.watershed.downscale = 2;
+  std::size_t n = 0;
+  for (auto _ : state) {
+    auto objects = pp::segment_table_watershed(frame, o);
+    n = objects.size();
+    benchmark::DoNotOptimize(objects);
+  }
+  state.counters["objects"] = static_cast<double>(n);
+}
+BENCHMARK(BM_TableWatershedHalfRes)->Unit(benchmark::kMillisecond)->Repetitions(5)->ReportAggregatesOnly(true);
+
 // As the pick loop calls it: the previous frame's objects (kept for change detection) are still
 // alive while the next frame is segmented, so their freed masks are reused by the heap instead
 // of being returned to the kernel and faulted in again.

@@ -6,18 +6,22 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
+#include <vector>
 
 namespace pilegrasp::perception {
 
 namespace {
 
 struct SegmentStats {
-  cv::Rect box;
+  int u0 = std::numeric_limits<int>::max(), v0 = std::numeric_limits<int>::max(), u1 = -1, v1 = -1;  // inclusive
   int pixels = 0;
   int valid = 0;
   int boundary = 0;  ///< pixels with a 4-neighbour of another label (or background)
   int shared = 0;    ///< of those, next to another segment
-  bool seen = false;
+  int first = 0;     ///< start of the segment's pixels in the pixel list
+  [[nodiscard]] bool seen() const { return pixels > 0; }
+  [[nodiscard]] cv::Rect box() const { return {u0, v0, u1 - u0 + 1, v1 - v0 + 1}; }
 };
 
 struct ContourSet {
@@ -74,26 +78,43 @@ std::vector<DetectedObject> objects_from_labels(const RgbdFrame& frame, const Ta
   const bool bounded = labels.bounds[2] >= 0 && labels.bounds[3] >= 0;
   const int u0 = bounded ? labels.bounds[0] : 0, v0 = bounded ? labels.bounds[1] : 0;
   const int u1 = bounded ? labels.bounds[0] + labels.bounds[2] : w, v1 = bounded ? labels.bounds[1] + labels.bounds[3] : h;
-  for (int v = v0; v < v1; ++v)
+  for (int v = v0; v < v1; ++v) {
+    const std::int32_t* row = labels.data.data() + view.index(0, v);
     for (int u = u0; u < u1; ++u) {
-      const std::size_t i = view.index(u, v);
-      const int l = labels.data[i];
+      const int l = row[u];
       if (l <= 0) continue;
       auto& s = stats[l];
-      s.box = s.seen ? (s.box | cv::Rect(u, v, 1, 1)) : cv::Rect(u, v, 1, 1);
-      s.seen = true;
+      s.u0 = std::min(s.u0, u); s.u1 = std::max(s.u1, u);
+      s.v0 = std::min(s.v0, v); s.v1 = std::max(s.v1, v);
       ++s.pixels;
-      s.valid += std::isfinite(view.z[i]);
-      const int nb[4] = {u > 0 ? labels.data[i - 1] : 0, u + 1 < w ? labels.data[i + 1] : 0,
-                         v > 0 ? labels.data[i - w] : 0, v + 1 < h ? labels.data[i + w] : 0};
-      bool boundary = false, shared = false;
-      for (int o : nb) {
-        if (o != l) boundary = true;
-        if (o != l && o > 0) shared = true;
-      }
+      const int left = u > 0 ? row[u - 1] : 0, right = u + 1 < w ? row[u + 1] : 0;
+      const int up = v > 0 ? row[u - w] : 0, down = v + 1 < h ? row[u + w] : 0;
+      const bool boundary = left != l || right != l || up != l || down != l;
+      const bool shared = (left != l && left > 0) || (right != l && right > 0) || (up != l && up > 0) ||
+                          (down != l && down > 0);
       s.boundary += boundary;
       s.shared += shared;
     }
+  }
+  // Every segment's pixels as one list (row-major within a segment): the per-object passes
+  // below visit only their own pixels, not their (in a pile, overlapping) bounding boxes.
+  thread_local std::vector<std::int32_t> pixel_list;
+  thread_local std::vector<int> fill;
+  {
+    int total = 0;
+    for (auto& s : stats) { s.first = total; total += s.pixels; }
+    pixel_list.resize(static_cast<std::size_t>(total));
+    fill.assign(stats.size(), 0);
+    for (int v = v0; v < v1; ++v) {
+      const std::int32_t* row = labels.data.data() + view.index(0, v);
+      for (int u = u0; u < u1; ++u) {
+        const int l = row[u];
+        if (l <= 0) continue;
+        pixel_list[static_cast<std::size_t>(stats[l].first + fill[l]++)] = static_cast<std::int32_t>(view.index(u, v));
+        stats[l].valid += std::isfinite(view.z[view.index(u, v)]);
+      }
+    }
+  }
 
   const Eigen::Matrix3d r = view.camera_to_table.topLeftCorner<3, 3>();
   const Eigen::Vector3d t = view.camera_to_table.topRightCorner<3, 1>();
@@ -101,29 +122,30 @@ std::vector<DetectedObject> objects_from_labels(const RgbdFrame& frame, const Ta
   std::vector<DetectedObject> objects;
   for (int l = 1; l <= labels.count; ++l) {
     const SegmentStats& s = stats[l];
-    if (!s.seen || s.valid < 3) continue;
+    if (!s.seen() || s.valid < 3) continue;
+    const cv::Rect box = s.box();
+    const std::int32_t* own = pixel_list.data() + s.first;
     // Image-space mask and contours (the paper's pixel contours; holes via the hierarchy).
-    cv::Mat seg(s.box.height + 2, s.box.width + 2, CV_8UC1, cv::Scalar(0));
+    cv::Mat seg(box.height + 2, box.width + 2, CV_8UC1, cv::Scalar(0));
     std::vector<float> heights;
     heights.reserve(static_cast<std::size_t>(s.valid));
     double volume = 0, valid_area = 0;
-    double min_x = 1e30, max_x = -1e30, min_y = 1e30, max_y = -1e30;
-    for (int v = s.box.y; v < s.box.y + s.box.height; ++v)
-      for (int u = s.box.x; u < s.box.x + s.box.width; ++u) {
-        const std::size_t i = view.index(u, v);
-        if (labels.data[i] != l) continue;
-        seg.at<std::uint8_t>(v - s.box.y + 1, u - s.box.x + 1) = 255;
-        const float z = view.z[i];
-        if (!std::isfinite(z)) continue;
-        heights.push_back(z);
-        volume += std::max(0.0f, z) * view.pixel_area[i];
-        valid_area += view.pixel_area[i];
-        min_x = std::min<double>(min_x, view.x[i]); max_x = std::max<double>(max_x, view.x[i]);
-        min_y = std::min<double>(min_y, view.y[i]); max_y = std::max<double>(max_y, view.y[i]);
-      }
+    float min_x = std::numeric_limits<float>::max(), max_x = -min_x, min_y = min_x, max_y = -min_x;
+    for (int p = 0; p < s.pixels; ++p) {
+      const auto i = static_cast<std::size_t>(own[p]);
+      const int u = static_cast<int>(i % static_cast<std::size_t>(w)), v = static_cast<int>(i / static_cast<std::size_t>(w));
+      seg.at<std::uint8_t>(v - box.y + 1, u - box.x + 1) = 255;
+      const float z = view.z[i];
+      if (!std::isfinite(z)) continue;
+      heights.push_back(z);
+      volume += std::max(0.0f, z) * view.pixel_area[i];
+      valid_area += view.pixel_area[i];
+      min_x = std::min(min_x, view.x[i]); max_x = std::max(max_x, view.x[i]);
+      min_y = std::min(min_y, view.y[i]); max_y = std::max(max_y, view.y[i]);
+    }
     const double top = quantile(heights, options.top_height_quantile);
     const double mean_pixel_area = valid_area / static_cast<double>(s.valid);
-    const cv::Point offset(s.box.x - 1, s.box.y - 1);
+    const cv::Point offset(box.x - 1, box.y - 1);
     const ContourSet image = largest_contour_with_holes(seg, options.min_hole_area / mean_pixel_area, cv::CHAIN_APPROX_NONE);
     if (image.outer.size() < 3) continue;
 
@@ -138,21 +160,22 @@ std::vector<DetectedObject> objects_from_labels(const RgbdFrame& frame, const Ta
       const int gw = static_cast<int>(std::ceil((max_x - min_x + 2 * pad) / cell)) + 1;
       const int gh = static_cast<int>(std::ceil((max_y - min_y + 2 * pad) / cell)) + 1;
       cv::Mat grid(gh, gw, CV_8UC1, cv::Scalar(0));
-      for (int v = s.box.y; v < s.box.y + s.box.height; ++v)
-        for (int u = s.box.x; u < s.box.x + s.box.width; ++u) {
-          const std::size_t i = view.index(u, v);
-          if (labels.data[i] != l || !std::isfinite(view.z[i])) continue;
-          const double half = 0.5 * std::sqrt(static_cast<double>(view.pixel_area[i]));
-          // Cells whose centre lies inside the splat square.
-          const int c0 = static_cast<int>(std::ceil((view.x[i] - half - x0) / cell - 0.5));
-          const int c1 = static_cast<int>(std::floor((view.x[i] + half - x0) / cell - 0.5));
-          const int r0 = static_cast<int>(std::ceil((view.y[i] - half - y0) / cell - 0.5));
-          const int r1 = static_cast<int>(std::floor((view.y[i] + half - y0) / cell - 0.5));
-          for (int rr = std::max(r0, 0); rr <= std::min(r1, gh - 1); ++rr) {
-            auto* g = grid.ptr<std::uint8_t>(rr);
-            for (int cc = std::max(c0, 0); cc <= std::min(c1, gw - 1); ++cc) g[cc] = 255;
-          }
+      const auto inv_cell = static_cast<float>(1.0 / cell);
+      const auto fx0 = static_cast<float>(x0), fy0 = static_cast<float>(y0);
+      for (int p = 0; p < s.pixels; ++p) {
+        const auto i = static_cast<std::size_t>(own[p]);
+        if (!std::isfinite(view.z[i])) continue;
+        const float half = 0.5f * std::sqrt(view.pixel_area[i]);
+        // Cells whose centre lies inside the splat square.
+        const int c0 = static_cast<int>(std::ceil((view.x[i] - half - fx0) * inv_cell - 0.5f));
+        const int c1 = static_cast<int>(std::floor((view.x[i] + half - fx0) * inv_cell - 0.5f));
+        const int r0 = static_cast<int>(std::ceil((view.y[i] - half - fy0) * inv_cell - 0.5f));
+        const int r1 = static_cast<int>(std::floor((view.y[i] + half - fy0) * inv_cell - 0.5f));
+        for (int rr = std::max(r0, 0); rr <= std::min(r1, gh - 1); ++rr) {
+          auto* g = grid.ptr<std::uint8_t>(rr);
+          for (int cc = std::max(c0, 0); cc <= std::min(c1, gw - 1); ++cc) g[cc] = 255;
         }
+      }
       if (options.close_cells > 0)
         cv::morphologyEx(grid, grid, cv::MORPH_CLOSE, detail::disc(options.close_cells));
       const ContourSet top_view = largest_contour_with_holes(grid, options.min_hole_area / (cell * cell), cv::CHAIN_APPROX_SIMPLE);
@@ -216,7 +239,7 @@ std::vector<DetectedObject> objects_from_labels(const RgbdFrame& frame, const Ta
     const double shared_fraction = s.boundary > 0 ? static_cast<double>(s.shared) / s.boundary : 0.0;
     o.confidence = std::clamp(valid_fraction * (1.0 - 0.5 * shared_fraction), 0.0, 1.0);
     // The mask is stored over the segment's bounding box only (the padded image without its pad).
-    o.mask = detail::to_mask(seg(cv::Rect(1, 1, s.box.width, s.box.height)), w, h, s.box.tl());
+    o.mask = detail::to_mask(seg(cv::Rect(1, 1, box.width, box.height)), w, h, box.tl());
     objects.push_back(std::move(o));
   }
   std::stable_sort(objects.begin(), objects.end(),

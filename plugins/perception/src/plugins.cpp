@@ -113,6 +113,10 @@ class TableWatershed final : public pilegrasp::Segmenter {
             .doc("surfaces steeper than this are side walls and join the object they hang from (90 disables)"),
         ParamBuilder("min_segment_area_px").integer(150).range(1, 1000000).unit("px")
             .doc("smaller watershed segments merge into their longest-border neighbour"),
+        ParamBuilder("downscale").integer(1).range(1, 2).unit("1")
+            .doc("2: the watershed runs on 2x2 blocks (outlines stay full resolution, borders between "
+                 "touching objects are quantised to 2 px; faster, object F1 on synthetic piles 0.89 "
+                 "instead of 0.93); 1: full resolution"),
         ParamBuilder("watershed").boolean(true)
             .doc("false: no watershed split (the paper's Fig. 3 ablation): every connected region of the "
                  "table-removed mask is one object (no colour/depth edges, one marker per region)"),
@@ -130,6 +134,7 @@ class TableWatershed final : public pilegrasp::Segmenter {
     w.min_segment_area_px = static_cast<int>(p.get_int("min_segment_area_px"));
     w.merge_edgeless_fraction = p.get_double("merge_edgeless_fraction");
     w.wall_slope_deg = p.get_double("wall_slope_deg");
+    w.downscale = static_cast<int>(p.get_int("downscale"));
     if (!p.get_bool("watershed")) {
       // Without edges every mask pixel is a marker, so each connected region floods as one.
       w.color_edge_threshold = 0;

@@ -4,9 +4,11 @@
 
 #include <Eigen/Eigenvalues>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 #include <string>
+#include <vector>
 
 namespace pilegrasp::perception {
 
@@ -136,31 +138,44 @@ void fill_table_view(const RgbdFrame& frame, TableSource source, const PlaneFitO
   view.z.resize(n);
   view.pixel_area.resize(n);
   // p_table = d * (r.col(0) rx_u + r.col(1) ry_v + r.col(2)) + t: split into per-column and
-  // per-row terms so a pixel costs three multiply-adds.
-  std::vector<Eigen::Vector3f> col_term(static_cast<std::size_t>(k.width)), row_term(static_cast<std::size_t>(k.height));
-  for (int u = 0; u < k.width; ++u) col_term[u] = (r.col(0) * ((u - k.cx) / k.fx)).cast<float>();
-  for (int v = 0; v < k.height; ++v) row_term[v] = (r.col(1) * ((v - k.cy) / k.fy) + r.col(2)).cast<float>();
+  // per-row terms so a pixel costs three multiply-adds. Separate float arrays and a branch-free
+  // body let the compiler vectorise the row loop.
+  thread_local std::vector<float> col_x, col_y, col_z;
+  col_x.resize(static_cast<std::size_t>(k.width));
+  col_y.resize(static_cast<std::size_t>(k.width));
+  col_z.resize(static_cast<std::size_t>(k.width));
+  for (int u = 0; u < k.width; ++u) {
+    const Eigen::Vector3d c = r.col(0) * ((u - k.cx) / k.fx);
+    col_x[u] = static_cast<float>(c.x());
+    col_y[u] = static_cast<float>(c.y());
+    col_z[u] = static_cast<float>(c.z());
+  }
   const Eigen::Vector3f tf = t.cast<float>();
   // Pixel area on the plane parallel to the table through the point: z^2 / (fx fy |n.ray|),
   // with n.ray the z component of the rotated ray.
   const auto inv_fxfy = static_cast<float>(1.0 / (k.fx * k.fy));
   constexpr float nan = std::numeric_limits<float>::quiet_NaN();
+  constexpr float inf = std::numeric_limits<float>::infinity();
   for (int v = 0; v < k.height; ++v) {
-    const Eigen::Vector3f rv = row_term[v];
+    const Eigen::Vector3f rv = (r.col(1) * ((v - k.cy) / k.fy) + r.col(2)).cast<float>();
+    const float rvx = rv.x(), rvy = rv.y(), rvz = rv.z();
     const std::size_t row = static_cast<std::size_t>(v) * k.width;
     const float* depth = frame.depth.data() + row;
     float* xs = view.x.data() + row;
     float* ys = view.y.data() + row;
     float* zs = view.z.data() + row;
     float* as = view.pixel_area.data() + row;
+    const float* cx = col_x.data();
+    const float* cy = col_y.data();
+    const float* cz = col_z.data();
     for (int u = 0; u < k.width; ++u) {
       const float d = depth[u];
-      if (!valid_depth(d)) { xs[u] = ys[u] = zs[u] = as[u] = nan; continue; }
-      const Eigen::Vector3f ray = col_term[u] + rv;
-      xs[u] = d * ray.x() + tf.x();
-      ys[u] = d * ray.y() + tf.y();
-      zs[u] = d * ray.z() + tf.z();
-      as[u] = d * d * inv_fxfy / std::max(std::abs(ray.z()), 1e-3f);
+      const bool ok = d > 0.0f && d < inf;  // valid_depth(): NaN fails both
+      const float rz = cz[u] + rvz;
+      xs[u] = ok ? d * (cx[u] + rvx) + tf.x() : nan;
+      ys[u] = ok ? d * (cy[u] + rvy) + tf.y() : nan;
+      zs[u] = ok ? d * rz + tf.z() : nan;
+      as[u] = ok ? d * d * inv_fxfy / std::max(std::abs(rz), 1e-3f) : nan;
     }
   }
 }

@@ -5,6 +5,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 
@@ -37,7 +38,7 @@ void merge_edgeless(cv::Mat& labels, const cv::Mat& edges, double min_edge_fract
   double max_label_d = 0;
   cv::minMaxLoc(labels, nullptr, &max_label_d);
   const int n = static_cast<int>(max_label_d) + 1;
-  std::map<std::pair<int, int>, std::pair<int, int>> border;  // (a < b) -> (edge pairs, all pairs)
+  PairTable<std::pair<int, int>> border(n);  // (a < b) -> (edge pairs, all pairs)
   auto visit = [&](int a, int b, bool edge) {
     if (a <= 0 || b <= 0 || a == b) return;
     auto& c = border[std::minmax(a, b)];
@@ -57,7 +58,7 @@ void merge_edgeless(cv::Mat& labels, const cv::Mat& edges, double min_edge_fract
   std::vector<int> parent(static_cast<std::size_t>(n));
   std::iota(parent.begin(), parent.end(), 0);
   auto root = [&](int x) { while (parent[x] != x) x = parent[x] = parent[parent[x]]; return x; };
-  for (const auto& [pair, count] : border)
+  for (const auto& [pair, count] : border.sorted())
     if (static_cast<double>(count.first) < min_edge_fraction * count.second) {
       const int ra = root(pair.first), rb = root(pair.second);
       if (ra != rb) parent[std::max(ra, rb)] = std::min(ra, rb);
@@ -73,7 +74,7 @@ int merge_small_and_renumber(cv::Mat& labels, int min_area) {
   cv::minMaxLoc(labels, nullptr, &max_label_d);
   const int n = static_cast<int>(max_label_d) + 1;
   std::vector<int> area(static_cast<std::size_t>(n), 0);
-  std::map<std::pair<int, int>, int> border;  // (a < b) -> shared 4-neighbour edges
+  PairTable<int> border(n);  // (a < b) -> shared 4-neighbour edges
   for (int v = 0; v < labels.rows; ++v) {
     const int* row = labels.ptr<int>(v);
     const int* below = v + 1 < labels.rows ? labels.ptr<int>(v + 1) : nullptr;
@@ -92,11 +93,12 @@ int merge_small_and_renumber(cv::Mat& labels, int min_area) {
   for (int i = 1; i < n; ++i) if (area[i] > 0 && area[i] < min_area) order.push_back(i);
   std::sort(order.begin(), order.end(), [&](int a, int b) { return area[a] < area[b]; });
   std::vector<int> merged_area = area;
+  const auto& border_pairs = border.sorted();
   for (int s : order) {
     const int rs = root(s);
     if (merged_area[rs] >= min_area) continue;  // grew by earlier merges
     int best = -1, best_len = 0;
-    for (const auto& [pair, len] : border) {
+    for (const auto& [pair, len] : border_pairs) {
       int other = -1;
       if (root(pair.first) == rs && root(pair.second) != rs) other = root(pair.second);
       else if (root(pair.second) == rs && root(pair.first) != rs) other = root(pair.first);
@@ -119,8 +121,8 @@ int merge_small_and_renumber(cv::Mat& labels, int min_area) {
 
 /// Side walls seen in perspective are steep surfaces; a segment made mostly of steep pixels is
 /// the wall of the object it hangs from: merged into the highest neighbour it joins in 3-D.
-void merge_walls(cv::Mat& labels, const TableView& view, cv::Rect roi, double wall_slope_deg) {
-  constexpr int kBaseline = 4;        // px; beyond the per-pixel depth noise of a flat top
+void merge_walls(cv::Mat& labels, const TableView& view, cv::Rect roi, double wall_slope_deg, int baseline_px) {
+  const int kBaseline = baseline_px;  // px; beyond the per-pixel depth noise of a flat top
   constexpr float kMinRise = 0.004f;  // m; rises below this are noise, not walls
   constexpr float kJoin = 0.02f;      // m; border pixel pairs closer than this are joined in 3-D
   const float slope = static_cast<float>(std::tan(wall_slope_deg * M_PI / 180.0));
@@ -128,13 +130,16 @@ void merge_walls(cv::Mat& labels, const TableView& view, cv::Rect roi, double wa
   cv::minMaxLoc(labels, nullptr, &max_label_d);
   const int n = static_cast<int>(max_label_d) + 1;
   std::vector<int> pixels(static_cast<std::size_t>(n), 0), steep(static_cast<std::size_t>(n), 0);
-  std::vector<std::vector<float>> heights(static_cast<std::size_t>(n));
-  std::map<std::pair<int, int>, std::pair<int, int>> border;  // (a, b) -> (joined pairs, all pairs)
+  thread_local std::vector<std::vector<float>> heights;  // reused: keeps each list's capacity
+  if (heights.size() < static_cast<std::size_t>(n)) heights.resize(static_cast<std::size_t>(n));
+  for (int l = 0; l < n; ++l) heights[l].clear();
+  PairTable<std::pair<int, int>> border(n);  // (a, b) -> (joined pairs, all pairs)
   auto at = [&](int u, int v) { return view.index(u + roi.x, v + roi.y); };
+  const float slope2 = slope * slope;
   auto is_steep = [&](std::size_t a, std::size_t b) {
     const float dz = std::abs(view.z[a] - view.z[b]);
-    const float dxy = std::hypot(view.x[a] - view.x[b], view.y[a] - view.y[b]);
-    return dz > kMinRise && dz > slope * dxy;  // false when either is NaN
+    const float dx = view.x[a] - view.x[b], dy = view.y[a] - view.y[b];
+    return dz > kMinRise && dz * dz > slope2 * (dx * dx + dy * dy);  // false when either is NaN
   };
   for (int v = 0; v < labels.rows; ++v) {
     const int* row = labels.ptr<int>(v);
@@ -153,11 +158,11 @@ void merge_walls(cv::Mat& labels, const TableView& view, cv::Rect roi, double wa
         const int o = labels.at<int>(vv, uu);
         if (o <= 0 || o == l) return;
         const std::size_t j = at(uu, vv);
-        const float d = std::hypot(view.x[i] - view.x[j], view.y[i] - view.y[j], view.z[i] - view.z[j]);
+        const float dx = view.x[i] - view.x[j], dy = view.y[i] - view.y[j], dz = view.z[i] - view.z[j];
+        const bool joined = dx * dx + dy * dy + dz * dz < kJoin * kJoin;  // false when either is NaN
         auto& c1 = border[{l, o}];
-        auto& c2 = border[{o, l}];
-        const bool joined = d < kJoin;
         c1.first += joined; ++c1.second;
+        auto& c2 = border[{o, l}];
         c2.first += joined; ++c2.second;
       };
       if (u + 1 < labels.cols) pair(u + 1, v);
@@ -174,10 +179,11 @@ void merge_walls(cv::Mat& labels, const TableView& view, cv::Rect roi, double wa
   std::vector<int> target(static_cast<std::size_t>(n));
   std::iota(target.begin(), target.end(), 0);
   auto is_wall = [&](int l) { return pixels[l] > 0 && 2 * steep[l] > pixels[l]; };
+  const auto& border_pairs = border.sorted();
   for (int l = 1; l < n; ++l) {
     if (!is_wall(l)) continue;
     int best = -1;
-    for (const auto& [key, count] : border) {
+    for (const auto& [key, count] : border_pairs) {
       if (key.first != l || is_wall(key.second) || 2 * count.first < count.second) continue;
       if (best < 0 || median[key.second] > median[best]) best = key.second;
     }
@@ -198,24 +204,41 @@ LabelImage watershed_segments(const RgbdFrame& frame, const TableView& view, con
   return out;
 }
 
-void watershed_segments(const RgbdFrame& frame, const TableView& view, const Mask& object_mask,
-                        const WatershedOptions& options, LabelImage& out) {
-  const int w = frame.width(), h = frame.height();
-  detail::reset_labels(out, w, h);
-  cv::Rect roi = detail::nonzero_bounds(detail::mask_view(object_mask), 0);
-  if (roi.empty()) return;  // an all-black mask: no objects, a normal result
-  // Frame rectangle of the objects plus a background margin for the watershed's outer marker.
-  constexpr int kMargin = 2;
-  roi = cv::Rect(roi.x + object_mask.roi_x - kMargin, roi.y + object_mask.roi_y - kMargin, roi.width + 2 * kMargin,
-                 roi.height + 2 * kMargin) & cv::Rect(0, 0, w, h);
-  out.bounds = {roi.x, roi.y, roi.width, roi.height};
+namespace {
 
+/// Sets `edges` (8-bit, the size of `colour`) to 255 where the largest Sobel response over the
+/// R, G and B channels reaches a colour step of `threshold`: two objects of equal grey level but
+/// different colour still have an edge between them.
+void mark_colour_edges(const cv::Mat& colour, double threshold, cv::Mat& edges) {
+  thread_local cv::Mat dx, dy;
+  // One Sobel pass per direction on the three-channel image (no split).
+  cv::Sobel(colour, dx, CV_16S, 1, 0, 3);
+  cv::Sobel(colour, dy, CV_16S, 0, 1, 3);
+  // A colour step of D gives a response of 4 D with the 3x3 Sobel kernel.
+  const int thr4 = static_cast<int>(std::lround(4.0 * threshold));
+  for (int v = 0; v < colour.rows; ++v) {
+    auto* px = dx.ptr<short>(v);
+    const auto* py = dy.ptr<short>(v);
+    // Element-wise first (vectorises over the interleaved channels), then per pixel.
+    for (int k = 0; k < 3 * colour.cols; ++k)
+      px[k] = static_cast<short>(std::max(std::abs(px[k]), std::abs(py[k])));
+    auto* e = edges.ptr<std::uint8_t>(v);
+    for (int u = 0; u < colour.cols; ++u)
+      if (std::max({px[3 * u], px[3 * u + 1], px[3 * u + 2]}) >= thr4) e[u] = 255;
+  }
+}
+
+/// The watershed proper on one rectangle: `colour`, `mask` and the returned `markers` are
+/// roi-sized, heights and 3-D points come from `view` at `roi`. `scale` is the size of one
+/// pixel here in frame pixels (2 at half resolution): pixel-unit options are divided by it.
+/// `colour_edges`, if given, replaces the colour-edge detection on `colour`.
+/// Returns the number of segments (labels 1..N in `markers`).
+int flood_segments(const cv::Mat& colour, const cv::Mat& mask, const TableView& view, cv::Rect roi,
+                   const WatershedOptions& options, int scale, const cv::Mat* colour_edges, cv::Mat& markers) {
   // Scratch images of the mask's bounding rectangle, kept per thread: create() reuses them
   // when the size repeats, so a frame costs no allocation or page fault here.
-  thread_local cv::Mat mask, grey, height, edges, strength, dx, dy, core, dist, region, seeds, markers, comp, flood;
-  thread_local cv::Mat channels[3];
-  detail::mask_crop(object_mask, roi, mask);
-  cv::cvtColor(detail::color_view(frame)(roi), grey, cv::COLOR_RGB2GRAY);
+  thread_local cv::Mat grey, height, edges, core, dist, region, seeds, comp, flood;
+  cv::cvtColor(colour, grey, cv::COLOR_RGB2GRAY);
   height.create(roi.size(), CV_32FC1);
   for (int v = 0; v < roi.height; ++v) {
     auto* hp = height.ptr<float>(v);
@@ -225,32 +248,8 @@ void watershed_segments(const RgbdFrame& frame, const TableView& view, const Mas
   // Edges between objects: grey-level steps and height steps, only inside the mask.
   edges.create(roi.size(), CV_8UC1);
   edges.setTo(0);
-  if (options.color_edge_threshold > 0) {
-    // Largest Sobel response over the R, G and B channels: two objects of equal grey level but
-    // different colour still have an edge between them.
-    cv::split(detail::color_view(frame)(roi), channels);
-    strength.create(roi.size(), CV_16S);
-    strength.setTo(0);
-    for (const auto& ch : channels) {
-      cv::Sobel(ch, dx, CV_16S, 1, 0, 3);
-      cv::Sobel(ch, dy, CV_16S, 0, 1, 3);
-      for (int v = 0; v < roi.height; ++v) {
-        const auto* px = dx.ptr<short>(v);
-        const auto* py = dy.ptr<short>(v);
-        auto* st = strength.ptr<short>(v);
-        for (int u = 0; u < roi.width; ++u)
-          st[u] = std::max<short>(st[u], static_cast<short>(std::max(std::abs(px[u]), std::abs(py[u]))));
-      }
-    }
-    // A colour step of D gives a response of 4 D with the 3x3 Sobel kernel.
-    const int thr4 = static_cast<int>(std::lround(4.0 * options.color_edge_threshold));
-    for (int v = 0; v < roi.height; ++v) {
-      const auto* st = strength.ptr<short>(v);
-      auto* e = edges.ptr<std::uint8_t>(v);
-      for (int u = 0; u < roi.width; ++u)
-        if (st[u] >= thr4) e[u] = 255;
-    }
-  }
+  if (colour_edges != nullptr) edges.setTo(255, *colour_edges);
+  else if (options.color_edge_threshold > 0) mark_colour_edges(colour, options.color_edge_threshold, edges);
   if (options.depth_edge_threshold > 0) {
     const auto thr = static_cast<float>(options.depth_edge_threshold);
     for (int v = 0; v < roi.height; ++v) {
@@ -258,9 +257,18 @@ void watershed_segments(const RgbdFrame& frame, const TableView& view, const Mas
       const auto* hb = v + 1 < roi.height ? height.ptr<float>(v + 1) : nullptr;
       auto* e = edges.ptr<std::uint8_t>(v);
       auto* eb = v + 1 < roi.height ? edges.ptr<std::uint8_t>(v + 1) : nullptr;
-      for (int u = 0; u < roi.width; ++u) {
-        if (u + 1 < roi.width && std::abs(hp[u] - hp[u + 1]) > thr) e[u] = e[u + 1] = 255;  // NaN: false
-        if (hb && std::abs(hp[u] - hb[u]) > thr) e[u] = eb[u] = 255;
+      if (scale == 1) {
+        for (int u = 0; u < roi.width; ++u) {
+          if (u + 1 < roi.width && std::abs(hp[u] - hp[u + 1]) > thr) e[u] = e[u + 1] = 255;  // NaN: false
+          if (hb && std::abs(hp[u] - hb[u]) > thr) e[u] = eb[u] = 255;
+        }
+      } else {
+        // A block is as wide as the two-pixel edge band at full resolution: only the upper side
+        // of a step is marked, so edges do not eat twice the surface.
+        for (int u = 0; u < roi.width; ++u) {
+          if (u + 1 < roi.width && std::abs(hp[u] - hp[u + 1]) > thr) (hp[u] > hp[u + 1] ? e[u] : e[u + 1]) = 255;
+          if (hb && std::abs(hp[u] - hb[u]) > thr) (hp[u] > hb[u] ? e[u] : eb[u]) = 255;
+        }
       }
     }
   }
@@ -279,7 +287,7 @@ void watershed_segments(const RgbdFrame& frame, const TableView& view, const Mas
   seeds.create(roi.size(), CV_8UC1);
   seeds.setTo(0);
   const auto ratio = static_cast<float>(options.marker_distance_ratio);
-  const auto min_dist = static_cast<float>(options.min_marker_distance_px);
+  const auto min_dist = static_cast<float>(options.min_marker_distance_px / scale);
   for (int v = 0; v < roi.height; ++v) {
     const int* r = region.ptr<int>(v);
     const float* d = dist.ptr<float>(v);
@@ -305,17 +313,22 @@ void watershed_segments(const RgbdFrame& frame, const TableView& view, const Mas
   // expensive step, so the background marker never floods object pixels.
   flood.create(roi.size(), CV_8UC3);
   const auto gain = static_cast<float>(options.depth_gain);
+  std::array<std::uint8_t, 256> grey_level{};  // 0..254: 255 is kept for "outside the mask"
+  for (int i = 0; i < 256; ++i) grey_level[i] = static_cast<std::uint8_t>(i * 254 / 255);
   for (int v = 0; v < roi.height; ++v) {
     const auto* g = grey.ptr<std::uint8_t>(v);
     const auto* hp = height.ptr<float>(v);
     const auto* mk = mask.ptr<std::uint8_t>(v);
+    auto* f = flood.ptr<std::uint8_t>(v);
+    for (int u = 0; u < roi.width; ++u) {
+      const float hv = hp[u] * gain;  // NaN (no depth) fails the comparison: 0
+      f[3 * u] = grey_level[g[u]];
+      f[3 * u + 1] = static_cast<std::uint8_t>(hv > 0.0f ? std::min(hv, 254.0f) : 0.0f);
+      f[3 * u + 2] = mk[u] ? 0 : 255;
+    }
     const int* c = comp.ptr<int>(v);
     int* m = markers.ptr<int>(v);
-    auto* f = flood.ptr<cv::Vec3b>(v);
     for (int u = 0; u < roi.width; ++u) {
-      const float hv = std::isfinite(hp[u]) ? std::clamp(hp[u] * gain, 0.0f, 254.0f) : 0.0f;
-      f[u] = cv::Vec3b(static_cast<std::uint8_t>(g[u] * 254 / 255), static_cast<std::uint8_t>(hv),
-                       mk[u] ? 0 : 255);
       if (!mk[u]) m[u] = background;
       else if (own_marker[c[u]]) m[u] = comp_marker[c[u]];
     }
@@ -350,11 +363,126 @@ void watershed_segments(const RgbdFrame& frame, const TableView& view, const Mas
     const auto* mk = mask.ptr<std::uint8_t>(v);
     for (int u = 0; u < roi.width; ++u) if (!mk[u] || m[u] == background || m[u] < 0) m[u] = 0;
   }
-  if (options.wall_slope_deg < 90) detail::merge_walls(markers, view, roi, options.wall_slope_deg);
-  if (options.merge_edgeless_fraction > 0) detail::merge_edgeless(markers, edges, options.merge_edgeless_fraction);
-  out.count = detail::merge_small_and_renumber(markers, options.min_segment_area_px);
-  cv::Mat dst = detail::label_view(out)(roi);
-  markers.copyTo(dst);
+  if (options.wall_slope_deg < 90) detail::merge_walls(markers, view, roi, options.wall_slope_deg, std::max(1, 4 / scale));
+  // On 2x2 blocks an edge line takes a larger share of a short border; 1.5x the fraction keeps
+  // a flat surface split around an object standing on it as one (calibrated on the stacked-box
+  // test scene: 0.35-0.5 works there, 0.3 does not).
+  const double edgeless = std::min(1.0, options.merge_edgeless_fraction * (scale == 1 ? 1.0 : 1.5));
+  if (options.merge_edgeless_fraction > 0) detail::merge_edgeless(markers, edges, edgeless);
+  return detail::merge_small_and_renumber(markers, std::max(1, options.min_segment_area_px / (scale * scale)));
 }
+
+/// Half-resolution inputs of a frame rectangle: a 2x2 block is in the mask when at least two of
+/// its pixels are, colour is the block mean, the 3-D point the mean of its valid pixels.
+void half_resolution(const cv::Mat& colour, const cv::Mat& mask, const TableView& view, cv::Rect roi,
+                     cv::Mat& colour_h, cv::Mat& mask_h, TableView& view_h) {
+  const int w2 = roi.width / 2, h2 = roi.height / 2;
+  cv::resize(colour(cv::Rect(0, 0, 2 * w2, 2 * h2)), colour_h, cv::Size(w2, h2), 0, 0, cv::INTER_AREA);
+  mask_h.create(h2, w2, CV_8UC1);
+  view_h.width = w2;
+  view_h.height = h2;
+  const std::size_t n = static_cast<std::size_t>(w2) * h2;
+  view_h.x.resize(n);
+  view_h.y.resize(n);
+  view_h.z.resize(n);
+  constexpr float nan = std::numeric_limits<float>::quiet_NaN();
+  for (int v = 0; v < h2; ++v) {
+    const auto* m0 = mask.ptr<std::uint8_t>(2 * v);
+    const auto* m1 = mask.ptr<std::uint8_t>(2 * v + 1);
+    auto* mh = mask_h.ptr<std::uint8_t>(v);
+    const std::size_t r0 = view.index(roi.x, roi.y + 2 * v), r1 = view.index(roi.x, roi.y + 2 * v + 1);
+    for (int u = 0; u < w2; ++u) {
+      const int in = (m0[2 * u] != 0) + (m0[2 * u + 1] != 0) + (m1[2 * u] != 0) + (m1[2 * u + 1] != 0);
+      mh[u] = in >= 2 ? 255 : 0;
+      float sx = 0, sy = 0, sz = 0;
+      int valid = 0;
+      for (const std::size_t i : {r0 + 2 * u, r0 + 2 * u + 1, r1 + 2 * u, r1 + 2 * u + 1})
+        if (std::isfinite(view.z[i])) { sx += view.x[i]; sy += view.y[i]; sz += view.z[i]; ++valid; }
+      const std::size_t j = static_cast<std::size_t>(v) * w2 + u;
+      const float inv = valid ? 1.0f / static_cast<float>(valid) : nan;
+      view_h.x[j] = sx * inv;
+      view_h.y[j] = sy * inv;
+      view_h.z[j] = sz * inv;
+    }
+  }
+}
+
+}  // namespace
+
+void watershed_segments(const RgbdFrame& frame, const TableView& view, const Mask& object_mask,
+                        const WatershedOptions& options, LabelImage& out) {
+  const int w = frame.width(), h = frame.height();
+  detail::reset_labels(out, w, h);
+  cv::Rect roi = detail::nonzero_bounds(detail::mask_view(object_mask), 0);
+  if (roi.empty()) return;  // an all-black mask: no objects, a normal result
+  // Frame rectangle of the objects plus a background margin for the watershed's outer marker.
+  constexpr int kMargin = 2;
+  roi = cv::Rect(roi.x + object_mask.roi_x - kMargin, roi.y + object_mask.roi_y - kMargin, roi.width + 2 * kMargin,
+                 roi.height + 2 * kMargin) & cv::Rect(0, 0, w, h);
+  out.bounds = {roi.x, roi.y, roi.width, roi.height};
+  thread_local cv::Mat mask, markers;
+  detail::mask_crop(object_mask, roi, mask);
+  const cv::Mat colour = detail::color_view(frame)(roi);
+  cv::Mat dst = detail::label_view(out)(roi);
+  if (options.downscale <= 1 || roi.width < 8 || roi.height < 8) {
+    out.count = flood_segments(colour, mask, view, roi, options, 1, nullptr, markers);
+    markers.copyTo(dst);
+    return;
+  }
+  // Half resolution: markers, flooding and merging on 2x2 blocks; then every frame pixel of the
+  // mask takes its block's segment, so the outline keeps full resolution and only the borders
+  // between touching segments are quantised to 2 px.
+  thread_local cv::Mat colour_h, mask_h;
+  thread_local TableView view_h;
+  half_resolution(colour, mask, view, roi, colour_h, mask_h, view_h);
+  const int w2 = view_h.width, h2 = view_h.height;
+  // Colour edges are found at full resolution (block means blur texture and thin lines) and a
+  // block is an edge when at least two of its pixels are.
+  thread_local cv::Mat edges_full, edges_h;
+  const cv::Mat* colour_edges = nullptr;
+  if (options.color_edge_threshold > 0) {
+    edges_full.create(roi.size(), CV_8UC1);
+    edges_full.setTo(0);
+    mark_colour_edges(colour, options.color_edge_threshold, edges_full);
+    edges_h.create(h2, w2, CV_8UC1);
+    for (int v = 0; v < h2; ++v) {
+      const auto* e0 = edges_full.ptr<std::uint8_t>(2 * v);
+      const auto* e1 = edges_full.ptr<std::uint8_t>(2 * v + 1);
+      auto* eh = edges_h.ptr<std::uint8_t>(v);
+      for (int u = 0; u < w2; ++u)
+        eh[u] = (e0[2 * u] != 0) + (e0[2 * u + 1] != 0) + (e1[2 * u] != 0) + (e1[2 * u + 1] != 0) >= 2 ? 255 : 0;
+    }
+    colour_edges = &edges_h;
+  }
+  out.count = flood_segments(colour_h, mask_h, view_h, cv::Rect(0, 0, w2, h2), options, 2, colour_edges, markers);
+  for (int v = 0; v < roi.height; ++v) {
+    const auto* mk = mask.ptr<std::uint8_t>(v);
+    auto* d = dst.ptr<std::int32_t>(v);
+    const int v2 = std::min(v / 2, h2 - 1);
+    for (int u = 0; u < roi.width; ++u) {
+      if (!mk[u]) continue;
+      const int u2 = std::min(u / 2, w2 - 1);
+      int label = markers.at<int>(v2, u2);
+      if (label <= 0) {
+        // A mask pixel whose block is outside the half-resolution mask: the neighbouring
+        // block's segment of the closest height (any segment when there is no depth).
+        const float z = view.z[view.index(u + roi.x, v + roi.y)];
+        float best = std::numeric_limits<float>::infinity();
+        for (int dv = -1; dv <= 1; ++dv)
+          for (int du = -1; du <= 1; ++du) {
+            const int uu = u2 + du, vv = v2 + dv;
+            if (uu < 0 || vv < 0 || uu >= w2 || vv >= h2) continue;
+            const int l = markers.at<int>(vv, uu);
+            if (l <= 0) continue;
+            float dz = std::abs(view_h.z[static_cast<std::size_t>(vv) * w2 + uu] - z);
+            if (!std::isfinite(dz)) dz = 1e6f;
+            if (dz < best) { best = dz; label = l; }
+          }
+      }
+      if (label > 0) d[u] = label;
+    }
+  }
+}
+
 
 }  // namespace pilegrasp::perception

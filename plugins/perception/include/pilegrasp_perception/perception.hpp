@@ -141,6 +141,12 @@ struct WatershedOptions {
   /// neighbouring segment it touches in 3-D (90 disables).
   double wall_slope_deg = 60.0;
   int min_segment_area_px = 150;  ///< smaller segments merge into their longest-border neighbour
+  /// 2: markers, flooding and merging run on 2x2 blocks (colour edges are still found at full
+  /// resolution) and each mask pixel takes its block's segment, so outlines stay at full
+  /// resolution and only borders between touching segments are quantised to 2 px. Faster, but
+  /// object F1 on noisy synthetic piles drops from 0.93 to 0.89, so the default is 1 (everything
+  /// at full resolution). Pixel-unit options above are in frame pixels either way.
+  int downscale = 1;
 };
 
 LabelImage watershed_segments(const RgbdFrame& frame, const TableView& view, const Mask& object_mask,
