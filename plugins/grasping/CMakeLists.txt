@@ -1,12 +1,20 @@
 # Grasping (issue 5): parallel-line hypotheses, stroke / finger-collision / reachability /
 # friction-cone filters, interference ranking. All polygon operations use GEOS's C API
-# (geos_c.h, reentrant _r functions), which stays inside the .cpp files.
+# (geos_c.h, reentrant _r functions), which stays inside the .cpp files. The interference
+# ranker's pad-to-boundary distances are CGAL segment-segment distances (Debian 12's GEOS has
+# no C++ headers and its C API has no per-segment distance; one GEOSDistance per pad costs
+# ~1 us, more than the whole per-pad budget). Only CGAL's header-only Simple_cartesian kernel is
+# used, so the library does not take CGAL::CGAL's -frounding-math (which slows all of it).
 find_package(GEOS 3.10 REQUIRED)
+find_package(CGAL REQUIRED)
+get_target_property(PILEGRASP_CGAL_INCLUDE CGAL::CGAL INTERFACE_INCLUDE_DIRECTORIES)
 
 pilegrasp_add_algorithm_library(pilegrasp_grasping
   SOURCES src/geos_util.cpp src/parallel_lines.cpp src/filters.cpp src/interference.cpp
   PRIVATE_LIBS GEOS::geos_c
   INCLUDE ${CMAKE_CURRENT_SOURCE_DIR}/include)
+
+target_include_directories(pilegrasp_grasping SYSTEM PRIVATE ${PILEGRASP_CGAL_INCLUDE})
 
 pilegrasp_add_plugin(pilegrasp_grasping_plugins SOURCES src/plugin_shim.cpp LIBS pilegrasp_grasping)
 

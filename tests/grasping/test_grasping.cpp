@@ -8,6 +8,8 @@
 #include <pilegrasp/status.hpp>
 
 #include <algorithm>
+#include <cstdint>
+#include <random>
 #include <cmath>
 #include <numbers>
 #include <string>
@@ -599,4 +601,73 @@ TEST_CASE("the tolerant own-object test still rejects pads on a real bulge") {
   CHECK(rim_rejected == rim);
   CHECK_THROWS_WITH(g::apply_finger_collision_filter(scene, h, {.include_own_object = true, .own_object_tolerance = -1}),
                     Catch::Contains("own_object_tolerance"));
+}
+
+TEST_CASE("the optimised interference ranking equals the straightforward one on seeded random piles") {
+  // Random piles (explicit seeds): boxes, discs and a ring of random size, orientation and
+  // height, dropped into a 0.3 x 0.3 m area so that many touch or overlap, contours with the
+  // segmenter's vertex spacing and noise. The public ranker (envelope-culled CGAL segment
+  // distances, GEOS for overlaps and penetration) must give the reference's scores
+  // (GEOS for every candidate pad and object) to rounding: both take the minimum over the same
+  // segment pairs, computed by two libraries in double precision, so they differ by a few
+  // ulps of the 0.1 m cap (~1e-17 m); 1e-12 m leaves 1e5 of margin and is 1e7 below the
+  // sampling scale. Matrix and order must be identical.
+  for (const std::uint64_t seed : {1u, 2u, 3u, 4u, 5u}) {
+    INFO("seed " << seed);
+    std::mt19937_64 rng(seed);
+    std::uniform_real_distribution<double> u01(0, 1);
+    const auto uni = [&](double lo, double hi) { return lo + (hi - lo) * u01(rng); };
+    Scene pile;
+    for (int k = 0; k < 11; ++k) {
+      Polygon2d shape;
+      std::vector<Polygon2d> holes;
+      const int kind = k % 4;
+      if (kind == 3) {
+        const double r = uni(0.03, 0.045);
+        shape = g::bench::ellipse(r, r, 40);
+        holes.push_back(g::bench::ellipse(0.6 * r, 0.6 * r, 30, false));
+      } else if (kind == 2) {
+        shape = g::bench::ellipse(uni(0.015, 0.04), uni(0.015, 0.04), 32);
+      } else {
+        shape = g::bench::rect(uni(0.02, 0.1), uni(0.02, 0.06));
+      }
+      const double x = uni(0, 0.3), y = uni(0, 0.3), deg = uni(0, 180);
+      DetectedObject o;
+      o.id = k + 1;
+      o.polygon_m = g::bench::densify(g::bench::place(shape, x, y, deg), 0.005, 0.0005, rng);
+      for (const auto& h : holes) o.holes_m.push_back(g::bench::densify(g::bench::place(h, x, y, deg), 0.005, 0.0005, rng));
+      o.top_height_m = uni(0.02, 0.08);
+      pile.objects.push_back(std::move(o));
+    }
+    auto fast = sample_all(pile);
+    g::apply_stroke_filter(pile.gripper, fast);
+    g::apply_finger_collision_filter(pile, fast);
+    auto slow = fast;
+    const ObjectRanking a = g::rank_by_interference(pile, fast);
+    const ObjectRanking b = g::detail::rank_by_interference_reference(pile, slow);
+    REQUIRE(fast.size() == slow.size());
+    int scored = 0, negative = 0, mismatched = 0;
+    double worst = 0;
+    for (std::size_t i = 0; i < fast.size(); ++i) {
+      const double x = fast[i].interference_score, y = slow[i].interference_score;
+      CHECK(fast[i].rejected_reason == slow[i].rejected_reason);
+      if (std::isnan(x) || std::isnan(y)) {
+        mismatched += std::isnan(x) != std::isnan(y);
+        continue;
+      }
+      ++scored;
+      negative += y < 0;
+      worst = std::max(worst, std::abs(x - y));
+      mismatched += !(std::abs(x - y) <= 1e-12);
+    }
+    INFO(scored << " scored, " << negative << " penetrating, largest difference " << worst << " m");
+    CHECK(mismatched == 0);
+    CHECK(scored > 1000);
+    CHECK(negative > 0);
+    CHECK(a.interference == b.interference);
+    CHECK(a.order == b.order);
+    REQUIRE(a.global_scores.size() == b.global_scores.size());
+    for (std::size_t i = 0; i < a.global_scores.size(); ++i)
+      CHECK(a.global_scores[i] == Approx(b.global_scores[i]).margin(1e-11));
+  }
 }

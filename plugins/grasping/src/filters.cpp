@@ -50,7 +50,7 @@ int apply_stroke_filter(const GripperDescription& gripper, std::vector<GraspHypo
   return rejected;
 }
 
-FingerPads finger_pads(const GraspHypothesis& grasp, const GripperDescription& gripper) {
+detail::PadCorners detail::pad_corners(const GraspHypothesis& grasp, const GripperDescription& gripper) {
   const Eigen::Vector2d d = closing_direction(grasp);
   const Eigen::Vector2d across(-d.y(), d.x());
   const double half_w = 0.5 * gripper.finger_width;
@@ -58,13 +58,18 @@ FingerPads finger_pads(const GraspHypothesis& grasp, const GripperDescription& g
   const double far = gripper.approach_clearance + gripper.finger_thickness;
   const Eigen::Vector2d c1 = grasp.contacts[0].position.head<2>();
   const Eigen::Vector2d c2 = grasp.contacts[1].position.head<2>();
-  FingerPads pads;
   // Pad 1 lies behind contact 1 (towards -d), pad 2 beyond contact 2 (towards +d); both
   // listed counter-clockwise in the (d, across) frame, which is right-handed.
-  pads.footprints[0] = {c1 - far * d - half_w * across, c1 - near * d - half_w * across,
-                        c1 - near * d + half_w * across, c1 - far * d + half_w * across};
-  pads.footprints[1] = {c2 + near * d - half_w * across, c2 + far * d - half_w * across,
-                        c2 + far * d + half_w * across, c2 + near * d + half_w * across};
+  return {{{c1 - far * d - half_w * across, c1 - near * d - half_w * across, c1 - near * d + half_w * across,
+            c1 - far * d + half_w * across},
+           {c2 + near * d - half_w * across, c2 + far * d - half_w * across, c2 + far * d + half_w * across,
+            c2 + near * d + half_w * across}}};
+}
+
+FingerPads finger_pads(const GraspHypothesis& grasp, const GripperDescription& gripper) {
+  const detail::PadCorners corners = detail::pad_corners(grasp, gripper);
+  FingerPads pads;
+  for (std::size_t f = 0; f < 2; ++f) pads.footprints[f].assign(corners[f].begin(), corners[f].end());
   pads.bottom_z = grasp.approach_height_m;
   return pads;
 }
@@ -108,20 +113,21 @@ int apply_finger_collision_filter(const Scene& scene, std::vector<GraspHypothesi
     if (g.rejected()) continue;
     const std::size_t row = shapes.row(g.object_id, "finger_collision", g.index_in_object);
     if (candidates[row].empty()) continue;
-    const FingerPads pads = finger_pads(g, scene.gripper);
+    const detail::PadCorners pads = detail::pad_corners(g, scene.gripper);
+    const double bottom_z = g.approach_height_m;
     for (int f = 0; f < 2 && !g.rejected(); ++f) {
       detail::GeometryPtr pad;  // built only when a bounding box says it may overlap
-      const detail::Bounds pad_bounds = detail::Bounds::of(pads.footprints[static_cast<std::size_t>(f)]);
+      const detail::Bounds pad_bounds = detail::Bounds::of(pads[static_cast<std::size_t>(f)]);
       for (const std::size_t j : candidates[row]) {
         const detail::ObjectShape& s = shapes.shapes[j];
-        if (!(s.top_height > pads.bottom_z)) continue;  // the pad passes above it
+        if (!(s.top_height > bottom_z)) continue;  // the pad passes above it
         if (detail::Bounds::gap(pad_bounds, s.bounds) > 0) continue;
         const GEOSPreparedGeometry* material = s.prepared.get();
         if (j == row && own_tolerance > 0) {
           material = own_core_prepared[j].get();
           if (!material) continue;  // nothing of the object lies deeper than the tolerance
         }
-        if (!pad) pad = detail::pad_geometry(geos, pads.footprints[static_cast<std::size_t>(f)]);
+        if (!pad) pad = detail::pad_geometry(geos, pads[static_cast<std::size_t>(f)]);
         if (!geos.intersects(material, pad.get())) continue;
         // The depth itself is the interference ranker's business (it scores these too);
         // computing it here would double the cost of every collision.

@@ -179,22 +179,10 @@ ObjectShape make_object_shape(const Geos& geos, const DetectedObject& object) {
         chunk.bounds.ymin = std::min(chunk.bounds.ymin, y); chunk.bounds.ymax = std::max(chunk.bounds.ymax, y);
         chunk.vertices.emplace_back(x, y);
       }
-      GEOSCoordSequence* part = GEOSCoordSeq_copyFromBuffer_r(h, xy.data() + 2 * first, last - first + 1, 0, 0);
-      if (!part) geos.fail("GEOSCoordSeq_copyFromBuffer");
-      chunk.line = geos.own(GEOSGeom_createLineString_r(h, part), "GEOSGeom_createLineString");
       shape.chunks.push_back(std::move(chunk));
     }
   }
   return shape;
-}
-
-Bounds Bounds::of(const Polygon2d& p) {
-  Bounds b{INFINITY, INFINITY, -INFINITY, -INFINITY};
-  for (const auto& v : p) {
-    b.xmin = std::min(b.xmin, v.x()); b.ymin = std::min(b.ymin, v.y());
-    b.xmax = std::max(b.xmax, v.x()); b.ymax = std::max(b.ymax, v.y());
-  }
-  return b;
 }
 
 SceneShapes make_scene_shapes(const Geos& geos, const Scene& scene) {
@@ -227,7 +215,8 @@ double pad_reach(const GripperDescription& gripper) {
 namespace {
 /// The pad's four corners, closed (first repeated last). Hot path: our own finite corners, no
 /// input checks.
-GEOSCoordSequence* closed_pad_sequence(const Geos& geos, const Polygon2d& footprint) {
+template <class Corners>
+GEOSCoordSequence* closed_pad_sequence(const Geos& geos, const Corners& footprint) {
   double xy[10];
   for (std::size_t i = 0; i < 5; ++i) {
     xy[2 * i] = footprint[i % 4].x();
@@ -237,43 +226,23 @@ GEOSCoordSequence* closed_pad_sequence(const Geos& geos, const Polygon2d& footpr
   if (!seq) geos.fail("GEOSCoordSeq_copyFromBuffer");
   return seq;
 }
-}  // namespace
 
-GeometryPtr pad_geometry(const Geos& geos, const Polygon2d& footprint) {
-  // Hot path: two pads per hypothesis.
-  GEOSCoordSequence* seq = closed_pad_sequence(geos, footprint);
+template <class Corners>
+GeometryPtr make_pad_polygon(const Geos& geos, const Corners& corners) {
+  GEOSCoordSequence* seq = closed_pad_sequence(geos, corners);
   GEOSGeometry* shell = GEOSGeom_createLinearRing_r(geos.handle(), seq);
   if (!shell) geos.fail("GEOSGeom_createLinearRing");
   return geos.own(GEOSGeom_createPolygon_r(geos.handle(), shell, nullptr, 0), "GEOSGeom_createPolygon");
 }
+}  // namespace
 
-GeometryPtr pad_outline(const Geos& geos, const Polygon2d& footprint) {
-  GEOSCoordSequence* seq = closed_pad_sequence(geos, footprint);
-  return geos.own(GEOSGeom_createLineString_r(geos.handle(), seq), "GEOSGeom_createLineString");
+GeometryPtr pad_geometry(const Geos& geos, const Polygon2d& footprint) {
+  if (footprint.size() != 4) throw InputError("pad_geometry: a pad footprint has 4 corners, got " + std::to_string(footprint.size()));
+  return make_pad_polygon(geos, footprint);
 }
 
-double outside_distance(const Geos& geos, const GEOSGeometry* outline, const Bounds& pad_bounds,
-                        const ObjectShape& object, double upper) {
-  // Envelope gaps first (a lower bound on each chunk's distance), then GEOS on the chunks in
-  // increasing-gap order until the next gap cannot beat the best distance.
-  constexpr std::size_t kStack = 64;
-  std::pair<double, std::size_t> stack_buf[kStack];
-  std::vector<std::pair<double, std::size_t>> heap_buf;
-  std::pair<double, std::size_t>* order = stack_buf;
-  if (object.chunks.size() > kStack) {
-    heap_buf.resize(object.chunks.size());
-    order = heap_buf.data();
-  }
-  std::size_t m = 0;
-  for (std::size_t c = 0; c < object.chunks.size(); ++c) {
-    const double gap = Bounds::gap(pad_bounds, object.chunks[c].bounds);
-    if (gap < upper) order[m++] = {gap, c};
-  }
-  std::sort(order, order + m);
-  double best = upper;
-  for (std::size_t k = 0; k < m && order[k].first < best; ++k)
-    best = std::min(best, geos.distance(outline, object.chunks[order[k].second].line.get()));
-  return best;
+GeometryPtr pad_geometry(const Geos& geos, const std::array<Eigen::Vector2d, 4>& corners) {
+  return make_pad_polygon(geos, corners);
 }
 
 namespace {
@@ -305,6 +274,12 @@ const PadDistance::Rotated& PadDistance::rotated(std::size_t row, double yaw) {
 }
 
 double PadDistance::signed_distance(const GEOSGeometry* pad, const Polygon2d& footprint, double yaw, std::size_t row) {
+  if (footprint.size() != 4) throw InputError("signed_distance: a pad footprint has 4 corners, got " + std::to_string(footprint.size()));
+  return signed_distance(pad, std::array<Eigen::Vector2d, 4>{footprint[0], footprint[1], footprint[2], footprint[3]}, yaw, row);
+}
+
+double PadDistance::signed_distance(const GEOSGeometry* pad, const std::array<Eigen::Vector2d, 4>& footprint, double yaw,
+                                    std::size_t row) {
   const ObjectShape& object = shapes_.shapes[row];
   // Apart, the nearest points lie on the object's boundary; the prepared boundary answers
   // that faster than the prepared polygon (which re-tests containment).
@@ -312,12 +287,13 @@ double PadDistance::signed_distance(const GEOSGeometry* pad, const Polygon2d& fo
   GEOSContextHandle_t h = geos_.handle();
   // In the grasp frame the pad is the axis-aligned box of its rotated corners.
   Rotation r{std::cos(yaw), std::sin(yaw)};
-  Polygon2d local;
-  for (Eigen::Vector2d p : footprint) {
+  std::array<Eigen::Vector2d, 4> local = footprint;
+  Bounds box{INFINITY, INFINITY, -INFINITY, -INFINITY};
+  for (Eigen::Vector2d& p : local) {
     to_grasp_frame(&p.x(), &p.y(), &r);
-    local.push_back(p);
+    box.xmin = std::min(box.xmin, p.x()); box.ymin = std::min(box.ymin, p.y());
+    box.xmax = std::max(box.xmax, p.x()); box.ymax = std::max(box.ymax, p.y());
   }
-  const Bounds box = Bounds::of(local);
   const Rotated& obj = rotated(row, yaw);
   GeometryPtr overlap = geos_.own(GEOSClipByRect_r(h, obj.polygon.get(), box.xmin, box.ymin, box.xmax, box.ymax),
                                   "GEOSClipByRect");

@@ -6,6 +6,7 @@
 #include <pilegrasp/types.hpp>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <map>
 #include <memory>
@@ -72,17 +73,24 @@ struct Bounds {
     const double dy = std::max({0.0, a.ymin - b.ymax, b.ymin - a.ymax});
     return std::sqrt(dx * dx + dy * dy);  // (std::hypot's overflow care costs 10 % of the ranking)
   }
-  static Bounds of(const Polygon2d& p);
+  /// Envelope of a vertex range (a Polygon2d or a pad's corner array).
+  template <class Points>
+  static Bounds of(const Points& p) {
+    Bounds b{INFINITY, INFINITY, -INFINITY, -INFINITY};
+    for (const Eigen::Vector2d& v : p) {
+      b.xmin = std::min(b.xmin, v.x()); b.ymin = std::min(b.ymin, v.y());
+      b.xmax = std::max(b.xmax, v.x()); b.ymax = std::max(b.ymax, v.y());
+    }
+    return b;
+  }
 };
 
-/// A run of consecutive boundary segments (at most kChunkSegments) as its own GEOS
-/// LineString with its envelope: the exact pad distance to an object is the smallest GEOS
-/// distance to its chunks, and only chunks whose envelope is nearer than the best distance
-/// so far need a GEOS query.
+/// A run of consecutive boundary segments (at most kChunkSegments) with its envelope: the
+/// interference ranker visits a chunk's segments only when the chunk's envelope is nearer to
+/// a pad than the best distance found so far.
 struct BoundaryChunk {
-  GeometryPtr line;
   Bounds bounds;
-  std::vector<Eigen::Vector2d> vertices;  ///< the chunk's coordinates (for its envelope in a grasp frame)
+  std::vector<Eigen::Vector2d> vertices;  ///< the chunk's coordinates, consecutive ones form its segments
 };
 inline constexpr int kChunkSegments = 6;
 
@@ -126,6 +134,8 @@ class PadDistance {
   PadDistance(const Geos& geos, const SceneShapes& shapes) : geos_(geos), shapes_(shapes) {}
   /// `footprint` as from finger_pads() for a grasp of direction `yaw`; `pad` its geometry.
   double signed_distance(const GEOSGeometry* pad, const Polygon2d& footprint, double yaw, std::size_t row);
+  double signed_distance(const GEOSGeometry* pad, const std::array<Eigen::Vector2d, 4>& corners, double yaw,
+                         std::size_t row);
 
  private:
   struct Rotated {
@@ -140,17 +150,12 @@ class PadDistance {
   std::map<std::pair<std::size_t, double>, Rotated> cache_;
 };
 
-GeometryPtr pad_geometry(const Geos& geos, const Polygon2d& footprint);
-/// The pad's outline as a closed LineString (for facet distances to boundary chunks).
-GeometryPtr pad_outline(const Geos& geos, const Polygon2d& footprint);
+/// The corners of both finger pads (finger_pads() without its heap allocations, same arithmetic):
+/// pad_corners(g, gripper)[f][k] == finger_pads(g, gripper).footprints[f][k].
+using PadCorners = std::array<std::array<Eigen::Vector2d, 4>, 2>;
+PadCorners pad_corners(const GraspHypothesis& grasp, const GripperDescription& gripper);
 
-/// GEOS distance between a pad and an object it does not overlap, or `upper` when the
-/// object is not nearer than `upper`: the smallest GEOS distance between the pad's outline
-/// and the object's boundary chunks, visited nearest envelope first and skipping every chunk
-/// whose envelope gap is already >= the best distance found. Equals the distance to the
-/// object's whole boundary (GEOS compares the same segment pairs), so it equals the
-/// unoptimised GEOSPreparedDistance on the prepared boundary.
-double outside_distance(const Geos& geos, const GEOSGeometry* pad_outline, const Bounds& pad_bounds,
-                        const ObjectShape& object, double upper);
+GeometryPtr pad_geometry(const Geos& geos, const Polygon2d& footprint);
+GeometryPtr pad_geometry(const Geos& geos, const std::array<Eigen::Vector2d, 4>& corners);
 
 }  // namespace pilegrasp::grasping::detail

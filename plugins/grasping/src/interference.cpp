@@ -1,6 +1,9 @@
 // §4.3 / Fig. 4: interference matrix, hypothesis interference scores and global scores.
 #include "geos_util.hpp"
 
+#include <CGAL/Simple_cartesian.h>
+#include <CGAL/squared_distance_2.h>
+
 #include <pilegrasp/grasping/grasping.hpp>
 #include <pilegrasp/grasping/reference.hpp>
 #include <pilegrasp/status.hpp>
@@ -13,15 +16,6 @@
 
 namespace pilegrasp::grasping {
 
-namespace {
-
-struct PadInterference {
-  double score = 0.0;
-  int nearest_object_id = -1;  ///< -1 when no object is nearer than the cap
-};
-
-}  // namespace
-
 double object_distance(const DetectedObject& a, const DetectedObject& b) {
   detail::Geos geos;
   const detail::ObjectShape sa = detail::make_object_shape(geos, a);
@@ -31,9 +25,139 @@ double object_distance(const DetectedObject& a, const DetectedObject& b) {
 
 namespace {
 
-/// Hypothesis scores: the two search variants share everything but the per-pad query.
+// Plain double arithmetic: the distances are only asked between a pad and an object GEOS says
+// are apart (no crossing decision near degeneracy), and the kernel needs no -frounding-math.
+using Kernel = CGAL::Simple_cartesian<double>;
+
+/// Slack on every envelope lower bound before it prunes an exact query: the grasp-frame
+/// envelopes are rotated coordinates (a few ulps of 0.5 m off), the exact distances are taken
+/// in the table frame; 1e-12 m is ~1e4 times that rounding, so no pair that could attain the
+/// minimum is ever skipped.
+constexpr double kBoundSlack = 1e-12;
+
+/// An object's boundary segments (CGAL, table frame) in chunk order: chunk c owns segments
+/// [first[c], first[c + 1]).
+struct ObjectSegments {
+  std::vector<Kernel::Segment_2> segments;
+  std::vector<std::size_t> first;
+};
+
+ObjectSegments object_segments(const detail::ObjectShape& shape) {
+  ObjectSegments out;
+  for (const auto& chunk : shape.chunks) {
+    out.first.push_back(out.segments.size());
+    for (std::size_t k = 0; k + 1 < chunk.vertices.size(); ++k)
+      out.segments.emplace_back(Kernel::Point_2(chunk.vertices[k].x(), chunk.vertices[k].y()),
+                                Kernel::Point_2(chunk.vertices[k + 1].x(), chunk.vertices[k + 1].y()));
+  }
+  out.first.push_back(out.segments.size());
+  return out;
+}
+
+/// Envelopes in one grasp direction's frame (x along the closing direction), where a pad is
+/// exactly its envelope, so envelope gaps are tight lower bounds (rotation keeps distances).
+struct GraspFrame {
+  double c = 1, s = 0;
+  std::vector<detail::Bounds> objects;                ///< [object]
+  std::vector<std::vector<detail::Bounds>> chunks;    ///< [object][chunk]
+  std::vector<std::vector<detail::Bounds>> segments;  ///< [object][segment], ObjectSegments order
+  [[nodiscard]] Eigen::Vector2d local(const Eigen::Vector2d& p) const {
+    return {p.x() * c + p.y() * s, -p.x() * s + p.y() * c};
+  }
+};
+
+GraspFrame make_grasp_frame(const detail::SceneShapes& shapes, double yaw) {
+  GraspFrame f;
+  f.c = std::cos(yaw);
+  f.s = std::sin(yaw);
+  for (const auto& shape : shapes.shapes) {
+    detail::Bounds all{INFINITY, INFINITY, -INFINITY, -INFINITY};
+    auto& chunk_bounds = f.chunks.emplace_back();
+    auto& segment_bounds = f.segments.emplace_back();
+    for (const auto& chunk : shape.chunks) {
+      detail::Bounds cb{INFINITY, INFINITY, -INFINITY, -INFINITY};
+      Eigen::Vector2d prev = f.local(chunk.vertices.front());
+      for (std::size_t k = 1; k < chunk.vertices.size(); ++k) {
+        const Eigen::Vector2d next = f.local(chunk.vertices[k]);
+        const detail::Bounds sb{std::min(prev.x(), next.x()), std::min(prev.y(), next.y()),
+                                std::max(prev.x(), next.x()), std::max(prev.y(), next.y())};
+        segment_bounds.push_back(sb);
+        cb = {std::min(cb.xmin, sb.xmin), std::min(cb.ymin, sb.ymin), std::max(cb.xmax, sb.xmax), std::max(cb.ymax, sb.ymax)};
+        prev = next;
+      }
+      chunk_bounds.push_back(cb);
+      all = {std::min(all.xmin, cb.xmin), std::min(all.ymin, cb.ymin), std::max(all.xmax, cb.xmax), std::max(all.ymax, cb.ymax)};
+    }
+    f.objects.push_back(all);
+  }
+  return f;
+}
+
+/// One pad prepared for the search: its sides as CGAL segments (table frame, in the order of
+/// GEOS's closed outline) and the envelopes of pad and sides in the grasp frame.
+struct PadQuery {
+  std::array<Kernel::Segment_2, 4> sides;
+  detail::Bounds local;
+  std::array<detail::Bounds, 4> side_local;
+};
+
+PadQuery make_pad_query(const std::array<Eigen::Vector2d, 4>& corners, const GraspFrame& frame) {
+  PadQuery q;
+  std::array<Eigen::Vector2d, 4> local;
+  for (std::size_t k = 0; k < 4; ++k) local[k] = frame.local(corners[k]);
+  q.local = detail::Bounds::of(local);
+  for (std::size_t k = 0; k < 4; ++k) {
+    const std::size_t l = (k + 1) % 4;
+    q.sides[k] = Kernel::Segment_2(Kernel::Point_2(corners[k].x(), corners[k].y()), Kernel::Point_2(corners[l].x(), corners[l].y()));
+    q.side_local[k] = {std::min(local[k].x(), local[l].x()), std::min(local[k].y(), local[l].y()),
+                       std::max(local[k].x(), local[l].x()), std::max(local[k].y(), local[l].y())};
+  }
+  return q;
+}
+
+/// Squared envelope gap (Bounds::gap without its square root: the hot loop compares squares).
+[[gnu::always_inline]] inline double gap2(const detail::Bounds& a, const detail::Bounds& b) {
+  const double dx = std::max(0.0, std::max(a.xmin - b.xmax, b.xmin - a.xmax));
+  const double dy = std::max(0.0, std::max(a.ymin - b.ymax, b.ymin - a.ymax));
+  return dx * dx + dy * dy;
+}
+
+/// The best score of a pad so far and the squared envelope gap from which a query cannot
+/// beat it (gap >= best + kBoundSlack).
+struct Best {
+  double value = 0, prune2 = 0;
+  bool prunes_all = false;
+  explicit Best(double v) { set(v); }
+  void set(double v) {
+    value = v;
+    const double t = v + kBoundSlack;
+    prunes_all = !(t > 0);
+    prune2 = t * t;
+  }
+  void lower(double d) { if (d < value) set(d); }
+  [[nodiscard]] bool pruned(double squared_gap) const { return prunes_all || squared_gap >= prune2; }
+};
+
+/// Lowers `best` to the distance between the pad and boundary segment `k` of an object it does
+/// not overlap, when that is smaller: CGAL segment-segment distances to the pad's sides, in
+/// increasing order of their grasp-frame envelope gap, while a gap could still beat `best`.
+void visit_segment(const PadQuery& pad, const ObjectSegments& object, const detail::Bounds& segment_local,
+                   std::size_t k, Best& best) {
+  std::array<std::pair<double, std::size_t>, 4> sides;
+  for (std::size_t side = 0; side < 4; ++side) sides[side] = {gap2(pad.side_local[side], segment_local), side};
+  std::sort(sides.begin(), sides.end());
+  for (const auto& [g2, side] : sides) {
+    if (best.pruned(g2)) break;
+    best.lower(std::sqrt(CGAL::squared_distance(pad.sides[side], object.segments[k])));
+  }
+}
+
+/// Hypothesis scores, the matrix and the order. `reference`: one GEOS query per candidate pad
+/// and object (prepared intersects, then the prepared-boundary distance or the penetration
+/// depth), as first written. Otherwise the same minimum, searched nearest envelope first with
+/// exact queries only where an envelope could beat the best score so far.
 ObjectRanking rank(const Scene& scene, std::vector<GraspHypothesis>& hypotheses, const InterferenceOptions& options,
-                   bool optimised) {
+                   bool reference) {
   if (!(options.max_clearance_score > 0))
     throw InputError("interference: max_clearance_score must be > 0, is " + std::to_string(options.max_clearance_score));
   const GripperDescription& gripper = scene.gripper;
@@ -55,6 +179,14 @@ ObjectRanking rank(const Scene& scene, std::vector<GraspHypothesis>& hypotheses,
     std::stable_sort(by_gap[i].begin(), by_gap[i].end(),
                      [&](std::size_t a, std::size_t b) { return shapes.gap[i][a] < shapes.gap[i][b]; });
   }
+  std::vector<ObjectSegments> segments;
+  if (!reference) {
+    segments.reserve(n);
+    for (const auto& shape : shapes.shapes) segments.push_back(object_segments(shape));
+  }
+  std::map<double, GraspFrame> frames;  // one per sampled direction, built on first use
+  const GraspFrame* frame = nullptr;
+  double frame_yaw = kNaN;
 
   // Hypothesis scores, for every in-stroke hypothesis whatever later filters said: the
   // global score must see colliding grasps too (the paper defines negative scores).
@@ -62,48 +194,20 @@ ObjectRanking rank(const Scene& scene, std::vector<GraspHypothesis>& hypotheses,
   std::vector<int> score_count(n, 0);
   std::vector<double> grasp_height(n, 0.0);  // table level when an object has no hypothesis
   std::vector<bool> height_known(n, false);
-  struct ChunkCandidate {
-    double gap;  ///< envelope gap: a lower bound on the chunk's distance to the pad
-    std::size_t object, chunk;
+  struct Candidate {
+    double gap;  ///< squared envelope gap: a lower bound on the squared distance to the pad
+    std::size_t index;
   };
-  std::vector<ChunkCandidate> chunk_queue;
-  // Envelopes of every object and boundary chunk in each grasp direction's frame, built on
-  // first use (one per sampled direction).
-  struct GraspFrameBounds {
-    double c = 1, s = 0;
-    std::vector<detail::Bounds> objects;
-    std::vector<std::vector<detail::Bounds>> chunks;
+  struct SegmentCandidate {
+    double gap;  ///< squared
+    std::size_t object, segment;
   };
-  std::map<double, GraspFrameBounds> frames;
-  const auto to_grasp_frame = [](const auto& points, double c, double s) {
-    detail::Bounds b{INFINITY, INFINITY, -INFINITY, -INFINITY};
-    for (const Eigen::Vector2d& p : points) {
-      const double u = p.x() * c + p.y() * s, v = -p.x() * s + p.y() * c;
-      b.xmin = std::min(b.xmin, u); b.xmax = std::max(b.xmax, u);
-      b.ymin = std::min(b.ymin, v); b.ymax = std::max(b.ymax, v);
-    }
-    return b;
-  };
-  const auto grasp_frame_bounds = [&](double yaw) -> const GraspFrameBounds& {
-    auto it = frames.find(yaw);
-    if (it != frames.end()) return it->second;
-    GraspFrameBounds f;
-    f.c = std::cos(yaw);
-    f.s = std::sin(yaw);
-    for (const auto& shape : shapes.shapes) {
-      detail::Bounds all{INFINITY, INFINITY, -INFINITY, -INFINITY};
-      auto& row_bounds = f.chunks.emplace_back();
-      for (const auto& chunk : shape.chunks) {
-        const detail::Bounds b = to_grasp_frame(chunk.vertices, f.c, f.s);
-        row_bounds.push_back(b);
-        all = {std::min(all.xmin, b.xmin), std::min(all.ymin, b.ymin), std::max(all.xmax, b.xmax), std::max(all.ymax, b.ymax)};
-      }
-      f.objects.push_back(all);
-    }
-    return frames.emplace(yaw, std::move(f)).first->second;
-  };
+  std::vector<Candidate> near_objects;  // reused: no allocation per pad after the first few
+  std::vector<SegmentCandidate> near_segments;
+  near_objects.reserve(n);
+  std::size_t row = 0;
   for (auto& g : hypotheses) {
-    const std::size_t row = shapes.row(g.object_id, "interference", g.index_in_object);
+    if (row >= n || shapes.shapes[row].id != g.object_id) row = shapes.row(g.object_id, "interference", g.index_in_object);
     if (!height_known[row]) {
       grasp_height[row] = g.approach_height_m;
       height_known[row] = true;
@@ -112,67 +216,113 @@ ObjectRanking rank(const Scene& scene, std::vector<GraspHypothesis>& hypotheses,
       g.interference_score = kNaN;
       continue;
     }
-    PadInterference best{cap, -1};
+    double best = cap;
     const double bottom_z = g.approach_height_m;
-    const FingerPads pads = finger_pads(g, gripper);
-    for (int f = 0; f < 2; ++f) {
-      const Polygon2d& footprint = pads.footprints[static_cast<std::size_t>(f)];
-      const detail::Bounds pad_bounds = detail::Bounds::of(footprint);
+    const detail::PadCorners pads = detail::pad_corners(g, gripper);
+    if (!reference && !(g.yaw_rad == frame_yaw)) {
+      auto it = frames.find(g.yaw_rad);
+      if (it == frames.end()) it = frames.emplace(g.yaw_rad, make_grasp_frame(shapes, g.yaw_rad)).first;
+      frame = &it->second;
+      frame_yaw = g.yaw_rad;
+    }
+    for (const auto& corners : pads) {
+      const detail::Bounds pad_bounds = detail::Bounds::of(corners);
       detail::GeometryPtr pad;  // built only when some object is near enough to matter
-      if (!optimised) {
+      if (reference) {
         for (const std::size_t j : by_gap[row]) {
           const detail::ObjectShape& s = shapes.shapes[j];
           // The pad lies within `reach` of object `row`, so it is at least gap - reach from j.
-          if (shapes.gap[row][j] - reach >= best.score) break;
+          if (shapes.gap[row][j] - reach >= best) break;
           if (!(s.top_height > bottom_z)) continue;  // below the fingers: cannot be hit
-          if (detail::Bounds::gap(pad_bounds, s.bounds) >= best.score) continue;
-          if (!pad) pad = detail::pad_geometry(geos, footprint);
-          const double d = pad_distance.signed_distance(pad.get(), footprint, g.yaw_rad, j);
-          if (d < best.score) best = PadInterference{d, s.id};
+          if (detail::Bounds::gap(pad_bounds, s.bounds) >= best) continue;
+          if (!pad) pad = detail::pad_geometry(geos, corners);
+          best = std::min(best, pad_distance.signed_distance(pad.get(), corners, g.yaw_rad, j));
         }
         continue;
       }
-      // Optimised: the same objects, but overlaps are tested only where the envelopes meet,
-      // and the outside distance is the smallest GEOS distance to the objects' boundary
-      // chunks, visited nearest envelope first across all objects, stopping at the first
-      // envelope gap that cannot beat the best score. The envelopes are taken in the grasp
-      // frame (x along the closing direction), where the pad is exactly its envelope, so the
-      // gaps are tight lower bounds (rotation keeps distances).
-      const GraspFrameBounds& frame = grasp_frame_bounds(g.yaw_rad);
-      const detail::Bounds pad_local = to_grasp_frame(footprint, frame.c, frame.s);
-      chunk_queue.clear();
+      // Candidate objects by their envelope gap (the larger of the table-frame and the
+      // grasp-frame one), nearest first, so that the first exact distances make `best` small
+      // and the envelopes of the others rule them out. Gaps are compared squared.
+      Best pad_best(best);
+      const PadQuery query = make_pad_query(corners, *frame);
+      near_objects.clear();
       for (const std::size_t j : by_gap[row]) {
         const detail::ObjectShape& s = shapes.shapes[j];
-        if (shapes.gap[row][j] - reach >= best.score) break;
+        if (shapes.gap[row][j] - reach - kBoundSlack >= best) break;
         if (!(s.top_height > bottom_z)) continue;
-        const double box_gap = std::max(detail::Bounds::gap(pad_bounds, s.bounds),
-                                        detail::Bounds::gap(pad_local, frame.objects[j]));
-        if (box_gap >= best.score) continue;
-        if (box_gap == 0) {
-          if (!pad) pad = detail::pad_geometry(geos, footprint);
-          if (geos.intersects(s.prepared.get(), pad.get())) {
-            const double d = pad_distance.signed_distance(pad.get(), footprint, g.yaw_rad, j);
-            if (d < best.score) best = PadInterference{d, s.id};
-            continue;
+        const double table_gap2 = gap2(pad_bounds, s.bounds);
+        const double grasp_gap2 = gap2(query.local, frame->objects[j]);
+        const double larger = std::max(table_gap2, grasp_gap2);
+        if (pad_best.pruned(larger)) continue;
+        // A positive table-frame gap is exact (envelopes from the same coordinates), so only
+        // table_gap == 0 can mean an overlap; a grasp-frame gap within the slack may be rounding.
+        near_objects.push_back({table_gap2 > 0 || grasp_gap2 > kBoundSlack * kBoundSlack ? larger : 0.0, j});
+      }
+      // Overlaps first, in the reference's object order (by_gap): the first overlapping object
+      // gives the score (a penetration is negative, so no distance and no envelope gap beats
+      // it, and the reference stops there too). With `best` <= 0 already (the other pad
+      // overlaps), the reference asks no more overlap tests: no envelope gap is below it.
+      bool overlapping = false;
+      for (const Candidate& o : near_objects) {
+        if (o.gap != 0 || !(best > 0)) continue;
+        if (!pad) pad = detail::pad_geometry(geos, corners);
+        if (geos.intersects(shapes.shapes[o.index].prepared.get(), pad.get())) {
+          best = std::min(best, pad_distance.signed_distance(pad.get(), corners, g.yaw_rad, o.index));
+          overlapping = true;
+          break;
+        }
+      }
+      if (overlapping || near_objects.empty()) continue;
+      std::sort(near_objects.begin(), near_objects.end(), [](const Candidate& a, const Candidate& b) {
+        return a.gap < b.gap || (a.gap == b.gap && a.index < b.index);
+      });
+      // Apart: the nearest boundary segment. A first exact distance, to the nearest segment of
+      // the nearest chunk of the nearest object, makes `best` small; then every other segment
+      // whose envelope could still beat it is collected and visited nearest envelope first.
+      const std::size_t seed_object = near_objects.front().index;
+      std::size_t seed_segment = 0;
+      {
+        const auto& chunk_bounds = frame->chunks[seed_object];
+        std::size_t nearest_chunk = 0;
+        double nearest = INFINITY;
+        for (std::size_t c = 0; c < chunk_bounds.size(); ++c) {
+          const double d2 = gap2(query.local, chunk_bounds[c]);
+          if (d2 < nearest) nearest = d2, nearest_chunk = c;
+        }
+        const ObjectSegments& object = segments[seed_object];
+        seed_segment = object.first[nearest_chunk];
+        nearest = INFINITY;
+        for (std::size_t k = object.first[nearest_chunk]; k < object.first[nearest_chunk + 1]; ++k) {
+          const double d2 = gap2(query.local, frame->segments[seed_object][k]);
+          if (d2 < nearest) nearest = d2, seed_segment = k;
+        }
+        visit_segment(query, object, frame->segments[seed_object][seed_segment], seed_segment, pad_best);
+      }
+      near_segments.clear();
+      for (const Candidate& o : near_objects) {
+        if (pad_best.pruned(o.gap)) break;
+        const std::size_t j = o.index;
+        const auto& chunk_bounds = frame->chunks[j];
+        const auto& segment_bounds = frame->segments[j];
+        const ObjectSegments& object = segments[j];
+        for (std::size_t c = 0; c < chunk_bounds.size(); ++c) {
+          if (pad_best.pruned(gap2(query.local, chunk_bounds[c]))) continue;
+          for (std::size_t k = object.first[c]; k < object.first[c + 1]; ++k) {
+            const double d2 = gap2(query.local, segment_bounds[k]);
+            if (!pad_best.pruned(d2) && !(j == seed_object && k == seed_segment)) near_segments.push_back({d2, j, k});
           }
         }
-        for (std::size_t c = 0; c < s.chunks.size(); ++c) {
-          const double chunk_gap = detail::Bounds::gap(pad_local, frame.chunks[j][c]);
-          if (chunk_gap < best.score) chunk_queue.push_back({chunk_gap, j, c});
-        }
       }
-      if (chunk_queue.empty()) continue;
-      std::sort(chunk_queue.begin(), chunk_queue.end(),
-                [](const ChunkCandidate& l, const ChunkCandidate& r) { return l.gap < r.gap; });
-      detail::GeometryPtr outline = detail::pad_outline(geos, footprint);
-      for (const ChunkCandidate& q : chunk_queue) {
-        if (q.gap >= best.score) break;
-        const double d = geos.distance(outline.get(), shapes.shapes[q.object].chunks[q.chunk].line.get());
-        if (d < best.score) best = PadInterference{d, shapes.shapes[q.object].id};
+      std::sort(near_segments.begin(), near_segments.end(),
+                [](const SegmentCandidate& a, const SegmentCandidate& b) { return a.gap < b.gap; });
+      for (const SegmentCandidate& q : near_segments) {
+        if (pad_best.pruned(q.gap)) break;
+        visit_segment(query, segments[q.object], frame->segments[q.object][q.segment], q.segment, pad_best);
       }
+      best = pad_best.value;
     }
-    g.interference_score = best.score;
-    score_sum[row] += best.score;
+    g.interference_score = best;
+    score_sum[row] += best;
     ++score_count[row];
   }
 
@@ -214,13 +364,13 @@ ObjectRanking rank(const Scene& scene, std::vector<GraspHypothesis>& hypotheses,
 
 ObjectRanking rank_by_interference(const Scene& scene, std::vector<GraspHypothesis>& hypotheses,
                                    const InterferenceOptions& options) {
-  return rank(scene, hypotheses, options, true);
+  return rank(scene, hypotheses, options, false);
 }
 
 namespace detail {
 ObjectRanking rank_by_interference_reference(const Scene& scene, std::vector<GraspHypothesis>& hypotheses,
                                              const InterferenceOptions& options) {
-  return rank(scene, hypotheses, options, false);
+  return rank(scene, hypotheses, options, true);
 }
 }  // namespace detail
 
