@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <numeric>
 
 namespace pilegrasp {
@@ -24,6 +25,68 @@ Pose grasp_tool_pose(const GraspHypothesis& g) {
   t.linear().col(2) = z;
   t.translation() = Eigen::Vector3d(g.centre.x(), g.centre.y(), g.approach_height_m);
   return Pose::from_isometry(t);
+}
+
+namespace {
+/// Lowest score that still ties with `best` (increasing in `best`, so a bound below it for
+/// the best so far stays below it for every later, higher best).
+double tie_floor(double best, double tie_tolerance) { return best - tie_tolerance * std::max(1.0, std::abs(best)); }
+}  // namespace
+
+ObjectChoice choose_in_object(const std::vector<GraspHypothesis>& hypotheses, const std::vector<std::size_t>& candidates,
+                              RobustnessIndex& index, const PlannerOptions& options, const Eigen::Vector2d& centroid,
+                              std::map<std::size_t, IndexResult>& results) {
+  ObjectChoice out;
+  std::vector<std::size_t> order = candidates;
+  std::vector<double> bound(order.size(), std::numeric_limits<double>::infinity());
+  if (options.use_bounds) {
+    for (std::size_t k = 0; k < order.size(); ++k) bound[k] = index.score_upper_bound(hypotheses[order[k]].wrench_input());
+    out.bounds_asked += static_cast<int>(order.size());
+    std::vector<std::size_t> perm(order.size());
+    std::iota(perm.begin(), perm.end(), 0);
+    std::stable_sort(perm.begin(), perm.end(), [&](std::size_t a, std::size_t b) { return bound[a] > bound[b]; });
+    std::vector<std::size_t> sorted_order(order.size());
+    std::vector<double> sorted_bound(order.size());
+    for (std::size_t k = 0; k < perm.size(); ++k) sorted_order[k] = order[perm[k]], sorted_bound[k] = bound[perm[k]];
+    order = std::move(sorted_order);
+    bound = std::move(sorted_bound);
+  }
+  double best_score = -std::numeric_limits<double>::infinity();
+  std::vector<std::pair<std::size_t, double>> feasible;  // (position, score)
+  for (std::size_t k = 0; k < order.size(); ++k) {
+    const std::size_t i = order[k];
+    const bool have_best = !feasible.empty();
+    if (options.use_bounds && have_best) {
+      const double floor = tie_floor(best_score, options.tie_tolerance);
+      if (bound[k] < floor) break;  // sorted: no later candidate can tie either
+      if (options.rebound) {
+        ++out.bounds_asked;
+        if (std::min(bound[k], index.score_upper_bound(hypotheses[i].wrench_input())) < floor) continue;
+      }
+    }
+    IndexResult res = index.evaluate(hypotheses[i].wrench_input());
+    ++out.exact_evaluations;
+    // min_index_value applies to higher-is-better indices (the paper's s >= threshold).
+    const bool ok = res.feasible && (res.better == Better::Lower || !std::isfinite(res.value) ||
+                                     res.value >= options.min_index_value);
+    if (ok) {
+      feasible.emplace_back(i, res.score);
+      best_score = std::max(best_score, res.score);
+    }
+    results[i] = std::move(res);
+  }
+  if (feasible.empty()) return out;
+  const double floor = tie_floor(best_score, options.tie_tolerance);
+  double nearest = std::numeric_limits<double>::infinity();
+  for (const auto& [i, score] : feasible) {
+    if (score < floor) continue;
+    const double d = (hypotheses[i].centre.head<2>() - centroid).norm();
+    if (!out.chosen || d < nearest || (d == nearest && i < *out.chosen)) {
+      nearest = d;
+      out.chosen = i;
+    }
+  }
+  return out;
 }
 
 Planner::Planner(Pipeline& pipeline, GripperDescription gripper, PlannerOptions options)
@@ -121,37 +184,13 @@ PlanResult Planner::plan(const RgbdFrame& frame, const std::function<bool(const 
     for (std::size_t i = 0; i < r.hypotheses.size(); ++i)
       if (r.hypotheses[i].object_id == object_id && !r.hypotheses[i].rejected()) candidates.push_back(i);
     if (candidates.empty()) continue;
-    std::vector<double> bound(r.hypotheses.size(), std::numeric_limits<double>::infinity());
-    if (options_.use_bounds) {
-      for (auto i : candidates) bound[i] = pipeline_.index->score_upper_bound(r.hypotheses[i].wrench_input());
-      std::stable_sort(candidates.begin(), candidates.end(), [&](auto a, auto b) { return bound[a] > bound[b]; });
-    }
-    std::optional<std::size_t> best;
-    double best_score = -std::numeric_limits<double>::infinity();
-    auto centre_distance = [&](std::size_t i) {
-      const auto& h = r.hypotheses[i];
-      return obj ? (h.centre.head<2>() - obj->centroid_m.head<2>()).norm() : 0.0;
-    };
-    for (auto i : candidates) {
-      if (options_.use_bounds && best && bound[i] < best_score - options_.tie_tolerance) break;
-      IndexResult res = pipeline_.index->evaluate(r.hypotheses[i].wrench_input());
-      ++r.exact_evaluations;
-      r.index_results[i] = res;
-      // min_index_value applies to higher-is-better indices (the paper's s >= threshold).
-      const bool feasible = res.feasible && (res.better == Better::Lower || !std::isfinite(res.value) ||
-                                             res.value >= options_.min_index_value);
-      if (!feasible) continue;
-      const double tol = options_.tie_tolerance * std::max(1.0, std::abs(best_score));
-      if (!best || res.score > best_score + tol ||
-          (std::abs(res.score - best_score) <= tol && centre_distance(i) < centre_distance(*best))) {
-        best = i;
-        best_score = std::max(best_score, res.score);
-      }
-    }
-    if (best) {
+    const Eigen::Vector2d centroid = obj ? Eigen::Vector2d(obj->centroid_m.head<2>()) : Eigen::Vector2d::Zero();
+    const ObjectChoice choice = choose_in_object(r.hypotheses, candidates, *pipeline_.index, options_, centroid, r.index_results);
+    r.exact_evaluations += choice.exact_evaluations;
+    if (choice.chosen) {
       ChosenGrasp c;
-      c.grasp = r.hypotheses[*best];
-      c.index = r.index_results[*best];
+      c.grasp = r.hypotheses[*choice.chosen];
+      c.index = r.index_results[*choice.chosen];
       c.tool_in_table = grasp_tool_pose(c.grasp);
       r.chosen = c;
       break;

@@ -7,3 +7,9 @@ add_dependencies(test_grasping pilegrasp_grasping_plugins)
 if(TARGET pilegrasp_quality)
   pilegrasp_add_test(test_dust_pan_ranking SOURCES test_dust_pan_ranking.cpp LIBS pilegrasp_grasping pilegrasp_quality TIMEOUT 60)
 endif()
+
+# The planner's bounded choice against exhaustive evaluation, through the paper's index plugin.
+if(TARGET pilegrasp_quality_plugins)
+  pilegrasp_add_test(test_planner_choice SOURCES test_planner_choice.cpp LIBS pilegrasp_grasping TIMEOUT 300)
+  add_dependencies(test_planner_choice pilegrasp_quality_plugins)
+endif()

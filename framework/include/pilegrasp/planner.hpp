@@ -54,9 +54,30 @@ struct PlanResult {
 struct PlannerOptions {
   double min_index_value = 0.0;
   bool use_bounds = true;
-  /// Tie tolerance when choosing within an object: nearer the centroid wins.
+  /// Tie tolerance when choosing within an object (relative above 1): nearer the centroid wins.
   double tie_tolerance = 1e-9;
+  /// With use_bounds: ask the index for the candidate's bound again just before its exact
+  /// evaluation (the index may have tightened it from the grasps evaluated since the sort, e.g.
+  /// equilibrium_robustness's recent binding normals) and skip the candidate when it cannot win.
+  bool rebound = true;
 };
+
+/// The choice within one object's candidates (positions in `hypotheses`, unrejected), written
+/// so that bounds never change it: among the feasible results (index feasible and, for
+/// higher-is-better indices, value >= min_index_value), the best score S; every feasible
+/// result within tie_tolerance * max(1, |S|) of S ties, and the tied one nearest `centroid`
+/// (then the lowest position) is chosen. With use_bounds, candidates are evaluated in
+/// decreasing bound order and a candidate is skipped once its bound is below the tie window of
+/// the best feasible score so far (it can neither win nor tie); with use_bounds false every
+/// candidate is evaluated. Exact results are stored in `results`.
+struct ObjectChoice {
+  std::optional<std::size_t> chosen;
+  int exact_evaluations = 0;
+  int bounds_asked = 0;
+};
+ObjectChoice choose_in_object(const std::vector<GraspHypothesis>& hypotheses, const std::vector<std::size_t>& candidates,
+                              RobustnessIndex& index, const PlannerOptions& options, const Eigen::Vector2d& centroid,
+                              std::map<std::size_t, IndexResult>& results);
 
 /// Top-down tool pose at the grasp centre (table frame): tool z points down (-z of the table),
 /// tool x is the closing direction (cos yaw, sin yaw, 0), tool y = z x x.

@@ -4,6 +4,10 @@
 #include <benchmark/benchmark.h>
 #include <pilegrasp/grasping/grasping.hpp>
 #include <pilegrasp/grasping/reference.hpp>
+#include <pilegrasp/loader.hpp>
+#include <pilegrasp/planner.hpp>
+
+#include <map>
 
 namespace {
 
@@ -94,8 +98,55 @@ void BM_SampleFilterInterference(benchmark::State& state) {
   count(state, h);
 }
 
+// The planner's robustness stage on this pile: objects in interference order, the paper's index
+// (equilibrium_robustness plugin, wrench box in the grasp frame as configs/plan_paper.yaml),
+// bounded choice until the first object with a feasible grasp (framework/src/planner.cpp).
+// Arg: 0 = bounds only, 1 = re-bounding before each exact evaluation. Skipped when the quality
+// plugin is not in this build.
+void BM_Robustness(benchmark::State& state) {
+  PluginRegistry registry({PILEGRASP_PLUGIN_BUILD_DIR});
+  registry.scan();
+  const DiscoveredPlugin* info = nullptr;
+  for (const auto& p : registry.plugins())
+    if (p.entry.kind == PluginKind::RobustnessIndex && p.entry.name == "equilibrium_robustness") info = &p;
+  if (!info) {
+    state.SkipWithError("equilibrium_robustness plugin not built");
+    return;
+  }
+  Parameters params = Parameters::defaults(info->entry.schema);
+  params.set("wrench_box_frame", std::string("grasp"));
+  const Scene scene = g::bench::pile_scene();
+  auto h = sample(scene);
+  filter(scene, h);
+  g::apply_friction_cone_filter(scene, h);
+  const ObjectRanking ranking = g::rank_by_interference(scene, h);
+  PlannerOptions options;
+  options.rebound = state.range(0) != 0;
+  int exact = 0, objects = 0;
+  for (auto _ : state) {
+    state.PauseTiming();
+    auto index = registry.create<RobustnessIndex>("equilibrium_robustness", params, PluginContext{});
+    std::map<std::size_t, IndexResult> results;
+    state.ResumeTiming();
+    exact = objects = 0;
+    for (int id : ranking.order) {
+      std::vector<std::size_t> candidates;
+      for (std::size_t i = 0; i < h.size(); ++i)
+        if (h[i].object_id == id && !h[i].rejected()) candidates.push_back(i);
+      if (candidates.empty()) continue;
+      ++objects;
+      const ObjectChoice c = choose_in_object(h, candidates, *index, options, h[candidates.front()].object_centroid.head<2>(), results);
+      exact += c.exact_evaluations;
+      if (c.chosen) break;
+    }
+  }
+  state.counters["exact_evaluations"] = exact;
+  state.counters["objects_ranked"] = objects;
+}
+
 }  // namespace
 
+BENCHMARK(BM_Robustness)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Sample)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Filters)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Interference)->Unit(benchmark::kMillisecond);
