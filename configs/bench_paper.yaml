@@ -13,7 +13,9 @@ bench:
     net_force: ["pipeline.index={plugin: net_force}"]
     scaling_factor: ["pipeline.index={plugin: scaling_factor, params: {wrench_box_frame: grasp}}"]
     ferrari_canny: ["pipeline.index={plugin: ferrari_canny}"]
-    # Ablations of the paper's three components.
-    no_watershed: ["pipeline.segmenter.params.watershed=false"]
+    # The paper's segmentation (colour + depth watershed) in place of the depth clusters.
+    paper_watershed: ["pipeline.segmenter={plugin: table_watershed}"]
+    # Ablations of the paper's three components (watershed off: compare with paper_watershed).
+    no_watershed: ["pipeline.segmenter={plugin: table_watershed, params: {watershed: false}}"]
     no_interference: ["pipeline.ranker=null"]
     no_change_detection: ["loop.change_detection=false"]

@@ -4,6 +4,22 @@
 # for the attempt outcomes in run.json only.
 extends: plan_paper.yaml
 pipeline:
+  # Segmentation: the geometric segmenter (depth clusters cut at concave creases, where objects
+  # touch or stack) instead of the paper's colour watershed. The simulated objects are painted
+  # in several colours, as real ones are, and the watershed cuts them into pieces: on 12 seeded
+  # piles it gave 11 ghost attempts and 64 failed grasps against 1 and 11 (docs/results.md).
+  # The paper's segmentation is the bench variant `paper_watershed`.
+  segmenter:
+    plugin: depth_clusters
+    params:
+      crease_angle_deg: 40
+  # Coarse-to-fine: when the segments leave no feasible grasp (an egg tray split into tray and
+  # eggs, each piece's fingers landing on the next), plan once more on the connected regions of
+  # the foreground (the paper's Fig. 3 without watershed).
+  fallback_segmenter:
+    plugin: table_watershed
+    params:
+      watershed: false
   change_detector:
     plugin: frame_difference
   # 3 cm below the top (plan_paper.yaml: 2 cm): the pads then close at or below the equator of

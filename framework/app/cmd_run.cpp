@@ -5,6 +5,7 @@
 // replaced by their `<plugin>_dry_run` counterparts, which connect to nothing and print every
 // message they would send as PORT<TAB>payload on stdout (the attempt lines go to stderr).
 #include "command.hpp"
+#include "frame_io.hpp"
 #include "recorded_camera.hpp"
 #include "run_output.hpp"
 
@@ -34,6 +35,7 @@ struct RunOptions {
   bool dry_run = false;
   std::string frames;
   std::string camera;
+  bool save_frames = false;
 };
 
 /// `<plugin>_dry_run` for the arm or gripper of the config, or a ConfigError saying which exist.
@@ -53,6 +55,7 @@ std::string dry_run_counterpart(const Host& host, const std::optional<PluginSele
 int run_command(const RunOptions& opt, const GlobalOptions& g) {
   std::vector<std::string> sets = opt.sets;
   if (!opt.objects.empty()) sets.push_back("devices.cell.params.objects=" + opt.objects);
+  if (opt.save_frames && opt.out.empty()) throw InputError("--save-frames needs --out DIR (the frames go to DIR/frames)");
   if (opt.dry_run != !opt.frames.empty())
     throw InputError(opt.dry_run ? "--dry-run needs --frames DIR (a dry run does not open the camera)"
                                  : "--frames needs --dry-run (recorded frames must not drive a real arm)");
@@ -124,6 +127,11 @@ int run_command(const RunOptions& opt, const GlobalOptions& g) {
       char name[64];
       std::snprintf(name, sizeof name, "attempt_%03d.png", a.number);
       write_overlay(out / name, plan, *plan.scene.frame, &a);
+      // The frame each attempt was planned on, replayable with `plan` or `run --dry-run --frames`.
+      if (opt.save_frames) {
+        std::snprintf(name, sizeof name, "attempt_%03d", a.number);
+        write_rgbd((out / "frames").string(), name, *plan.scene.frame);
+      }
     }
     write_run(false, nullptr);
   };
@@ -145,6 +153,7 @@ void setup_run(CLI::App& root, GlobalOptions& g, std::function<void(int)> set_ex
   cmd->add_option("--set", opt->sets, "override KEY.PATH=YAML_VALUE (repeatable)");
   cmd->add_flag("--dry-run", opt->dry_run, "connect to no device: print every arm/gripper message as PORT<TAB>payload");
   cmd->add_option("--frames", opt->frames, "with --dry-run: folder of recorded frames (*color*.png + *depth*.png|.npy, or .pcd)");
+  cmd->add_flag("--save-frames", opt->save_frames, "with --out: write each attempt's frame to OUT/frames (colour, 0.1 mm depth PNG, camera.yaml)");
   cmd->add_option("--camera", opt->camera, "camera file for the recorded frames (default: FRAMES/camera.yaml)");
   cmd->callback([opt, &g, set_exit] { set_exit(run_command(*opt, g)); });
 }

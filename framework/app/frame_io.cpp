@@ -11,6 +11,7 @@
 
 #include <cmath>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <limits>
 #include <map>
@@ -396,6 +397,43 @@ PcdFrame load_pcd(const std::string& path) {
   fr.intrinsics.cx = (su - fxv * sa) / m;
   fr.intrinsics.cy = (sv - fyv * sb) / m;
   return out;
+}
+
+void write_rgbd(const std::string& dir, const std::string& stem, const RgbdFrame& frame, double depth_scale) {
+  const int w = frame.width(), h = frame.height();
+  if (w <= 0 || h <= 0 || frame.color.size() != static_cast<std::size_t>(w) * h * 3 || frame.depth.size() != static_cast<std::size_t>(w) * h)
+    throw InputError("write_rgbd: the frame's colour or depth buffer does not match its " + std::to_string(w) + "x" + std::to_string(h) + " intrinsics");
+  if (!(depth_scale > 0)) throw InputError("write_rgbd: depth_scale must be positive");
+  std::filesystem::create_directories(dir);
+  cv::Mat rgb(h, w, CV_8UC3, const_cast<std::uint8_t*>(frame.color.data())), bgr;
+  cv::cvtColor(rgb, bgr, cv::COLOR_RGB2BGR);
+  const std::string color_path = dir + "/" + stem + "_color.png", depth_path = dir + "/" + stem + "_depth.png";
+  if (!cv::imwrite(color_path, bgr)) throw std::runtime_error("cannot write " + color_path);
+  cv::Mat depth(h, w, CV_16UC1);
+  for (int v = 0; v < h; ++v) {
+    auto* row = depth.ptr<std::uint16_t>(v);
+    for (int u = 0; u < w; ++u) {
+      const double units = std::round(frame.depth_at(u, v) / depth_scale);
+      row[u] = (std::isfinite(units) && units >= 1 && units <= 65535) ? static_cast<std::uint16_t>(units) : 0;
+    }
+  }
+  if (!cv::imwrite(depth_path, depth)) throw std::runtime_error("cannot write " + depth_path);
+  const std::string camera_path = dir + "/camera.yaml";
+  if (std::filesystem::exists(camera_path)) return;
+  std::ostringstream y;
+  y.precision(17);
+  const CameraIntrinsics& k = frame.intrinsics;
+  y << "width: " << w << "\nheight: " << h << "\nfx: " << k.fx << "\nfy: " << k.fy << "\ncx: " << k.cx << "\ncy: " << k.cy
+    << "\ndepth_scale: " << depth_scale << "\n";
+  if (frame.has_camera_to_table) {
+    y << "camera_to_table:\n";
+    for (int r = 0; r < 4; ++r)
+      y << "  - [" << frame.camera_to_table(r, 0) << ", " << frame.camera_to_table(r, 1) << ", " << frame.camera_to_table(r, 2) << ", "
+        << frame.camera_to_table(r, 3) << "]\n";
+  }
+  std::ofstream f(camera_path);
+  f << y.str();
+  if (!f) throw std::runtime_error("cannot write " + camera_path);
 }
 
 void write_label_png(const std::string& path, const std::vector<std::uint16_t>& labels, int width, int height) {

@@ -28,6 +28,12 @@ CameraFile load_camera_file(const std::string& path);
 /// file the intrinsics are unknown, so one is required here. Throws InputError.
 RgbdFrame load_rgbd(const std::string& color_path, const std::string& depth_path, const CameraFile& camera);
 
+/// Writes a frame so that load_rgbd / `run --dry-run --frames` read it back: DIR/STEM_color.png
+/// (RGB), DIR/STEM_depth.png (16-bit, `depth_scale` metres per unit, 0 = invalid; depth beyond
+/// 65535 units is written as invalid) and, once per folder, DIR/camera.yaml with the intrinsics,
+/// depth_scale and the frame's camera_to_table. Throws std::runtime_error when a file cannot be written.
+void write_rgbd(const std::string& dir, const std::string& stem, const RgbdFrame& frame, double depth_scale = 0.0001);
+
 /// Float32/float64 .npy as float, with its shape. Throws InputError.
 std::vector<float> read_npy(const std::string& path, std::vector<std::size_t>& shape);
 

@@ -39,6 +39,7 @@ json attempt_json(const AttemptRecord& a, const RgbdFrame* frame) {
           {"execute_s", a.execute_s},
           {"hypotheses_regenerated", a.hypotheses_regenerated},
           {"hypotheses_reused", a.hypotheses_reused},
+          {"fallback_segmentation", a.fallback_segmentation},
           {"message", a.message}};
 }
 

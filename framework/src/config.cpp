@@ -534,7 +534,8 @@ AppConfig load_config(const std::string& path, const std::vector<std::string>& s
     } else if (key == "pipeline") {
       if (!value.IsMap()) doc.fail(value, key, "pipeline: expected a map, got " + node_kind(value));
       static const std::vector<std::pair<std::string, PluginKind>> steps = {
-          {"segmenter", PluginKind::Segmenter}, {"change_detector", PluginKind::ChangeDetector},
+          {"segmenter", PluginKind::Segmenter}, {"fallback_segmenter", PluginKind::Segmenter},
+          {"change_detector", PluginKind::ChangeDetector},
           {"sampler", PluginKind::GraspSampler}, {"filters", PluginKind::GraspFilter},
           {"ranker", PluginKind::ObjectRanker}, {"index", PluginKind::RobustnessIndex}};
       std::vector<std::string> names;
@@ -553,6 +554,7 @@ AppConfig load_config(const std::string& path, const std::vector<std::string>& s
         }
         PluginSelection sel = validate_selection(doc, st->second, sub, found->second);
         if (step == "segmenter") cfg.segmenter = sel;
+        else if (step == "fallback_segmenter") cfg.fallback_segmenter = sel;
         else if (step == "change_detector") cfg.change_detector = sel;
         else if (step == "sampler") cfg.sampler = sel;
         else if (step == "ranker") cfg.ranker = sel;

@@ -30,11 +30,11 @@ const PluginSelection& required(const std::optional<PluginSelection>& s, const H
 }
 }  // namespace
 
-Pipeline build_pipeline(const Host& host, std::uint64_t seed) {
+namespace {
+Pipeline build_steps(const Host& host, const PluginSelection& segmenter, const std::string& segmenter_key, std::uint64_t seed) {
   const AppConfig& c = host.config;
   Pipeline p;
-  p.segmenter = create_selected<Segmenter>(host, required(c.segmenter, host, "pipeline.segmenter"),
-                                           context_for(host, "pipeline.segmenter", seed));
+  p.segmenter = create_selected<Segmenter>(host, segmenter, context_for(host, segmenter_key, seed));
   if (c.change_detector && c.loop.use_change_detection)
     p.change_detector = create_selected<ChangeDetector>(host, *c.change_detector, context_for(host, "pipeline.change_detector", seed));
   p.sampler = create_selected<GraspSampler>(host, required(c.sampler, host, "pipeline.sampler"),
@@ -44,6 +44,16 @@ Pipeline build_pipeline(const Host& host, std::uint64_t seed) {
   if (c.ranker) p.ranker = create_selected<ObjectRanker>(host, *c.ranker, context_for(host, "pipeline.ranker", seed));
   p.index = create_selected<RobustnessIndex>(host, required(c.index, host, "pipeline.index"), context_for(host, "pipeline.index", seed));
   p.index_name = c.index->plugin;
+  return p;
+}
+}  // namespace
+
+Pipeline build_pipeline(const Host& host, std::uint64_t seed) {
+  const AppConfig& c = host.config;
+  Pipeline p = build_steps(host, required(c.segmenter, host, "pipeline.segmenter"), "pipeline.segmenter", seed);
+  // The fallback gets its own instance of every step: plugins may keep per-frame state.
+  if (c.fallback_segmenter)
+    p.fallback = std::make_shared<Pipeline>(build_steps(host, *c.fallback_segmenter, "pipeline.fallback_segmenter", seed));
   return p;
 }
 

@@ -40,7 +40,9 @@ PickLoop::PickLoop(Pipeline& pipeline, Devices& devices, GripperDescription grip
       devices_(devices),
       gripper_(std::move(gripper)),
       loop_(loop),
-      planner_(pipeline, gripper_, PlannerOptions{loop.min_index_value, true, 1e-9}) {}
+      planner_(pipeline, gripper_, PlannerOptions{loop.min_index_value, true, 1e-9}) {
+  if (pipeline.fallback) fallback_planner_.emplace(*pipeline.fallback, gripper_, PlannerOptions{loop.min_index_value, true, 1e-9});
+}
 
 Status PickLoop::execute(const ChosenGrasp& chosen, AttemptRecord& record) {
   Arm& arm = *devices_.arm;
@@ -114,6 +116,7 @@ RunSummary PickLoop::run(const RunObserver& observer) {
   RunSummary summary;
   attempts_.clear();
   planner_.reset();
+  if (fallback_planner_) fallback_planner_->reset();
   auto truth0 = devices_.cell->ground_truth();
   bool counted_objects = false;
   if (truth0) {
@@ -149,8 +152,22 @@ RunSummary PickLoop::run(const RunObserver& observer) {
       break;
     }
     const auto t_plan = Clock::now();
-    PlanResult plan = planner_.plan(frame.value(),
-                                    [this](const Pose& p) { return devices_.cell->reachable(p); });
+    const auto reachable = [this](const Pose& p) { return devices_.cell->reachable(p); };
+    PlanResult plan = planner_.plan(frame.value(), reachable);
+    bool used_fallback = false;
+    if (!plan.chosen && !plan.scene.objects.empty() && fallback_planner_) {
+      // Coarse-to-fine: pieces of one rigid object can block each other's fingers; planning
+      // on the coarser segmentation gives them one footprint. Its own planner remembers its
+      // own failed grasps, so a failing merged grasp is not repeated while nothing changes.
+      PlanResult coarse = fallback_planner_->plan(frame.value(), reachable);
+      if (coarse.chosen) {
+        spdlog::info("main segmentation: {}; planning on the fallback segmentation ({} objects)", plan.reason, coarse.scene.objects.size());
+        plan = std::move(coarse);
+        used_fallback = true;
+      } else {
+        plan.reason += "; the fallback segmentation: " + coarse.reason;
+      }
+    }
     plan.scene.frame = &frame.value();
     const double plan_ms = seconds_since(t_plan) * 1000.0;
     if (!counted_objects) {
@@ -179,6 +196,7 @@ RunSummary PickLoop::run(const RunObserver& observer) {
     rec.plan_ms = plan_ms;
     rec.hypotheses_regenerated = plan.hypotheses_regenerated;
     rec.hypotheses_reused = plan.hypotheses_reused;
+    rec.fallback_segmentation = used_fallback;
     if (auto truth = devices_.cell->ground_truth(); truth && truth->object_at)
       rec.target_truth_id = truth->object_at(plan.chosen->grasp.centre.x(), plan.chosen->grasp.centre.y());
     const auto t_exec = Clock::now();
@@ -198,7 +216,7 @@ RunSummary PickLoop::run(const RunObserver& observer) {
       finish(StopReason::Fault, s.message);
       break;
     }
-    if (!rec.gripper_holding) planner_.note_failed_grasp(rec.grasp.grasp);
+    if (!rec.gripper_holding) (used_fallback ? *fallback_planner_ : planner_).note_failed_grasp(rec.grasp.grasp);
     if (rec.outcome == AttemptOutcome::Success) ++successes;
     summary.removed += static_cast<int>(rec.lifted_ids.size());
     if (!devices_.cell->ground_truth() && rec.outcome == AttemptOutcome::Success) summary.removed += 1;

@@ -82,6 +82,31 @@ TEST_CASE("pick loop: no feasible grasp stops with its reason") {
   CHECK(f.summary.stop_message.find("rejected by a filter") != std::string::npos);
 }
 
+TEST_CASE("pick loop: the fallback segmentation is planned with only when the main one has no feasible grasp") {
+  // Main segmentation: 10 cm footprints, every pinch wider than the 85 mm filter.
+  const std::vector<std::string> wide = {"pipeline.segmenter.params.half_size=0.05"};
+  auto alone = run_loop(wide);
+  CHECK(alone.summary.stop_reason == StopReason::NoFeasibleGrasp);
+  auto with_fallback = wide;
+  with_fallback.push_back("pipeline.fallback_segmenter={plugin: test_segmenter, params: {half_size: 0.02}}");
+  auto r = run_loop(with_fallback);
+  CHECK(r.summary.stop_reason == StopReason::Cleared);
+  CHECK(r.summary.removed == 3);
+  REQUIRE(r.attempts.size() == 3);
+  for (const auto& a : r.attempts) {
+    CHECK(a.fallback_segmentation);
+    CHECK(a.grasp.grasp.width_m == Approx(0.04));
+  }
+  // A main segmentation that works is used as it is, never the fallback.
+  auto fine = run_loop({"pipeline.fallback_segmenter={plugin: test_segmenter, params: {half_size: 0.05}}"});
+  CHECK(fine.summary.cleared);
+  for (const auto& a : fine.attempts) CHECK_FALSE(a.fallback_segmentation);
+  // Both fail: the stop message gives both reasons.
+  auto none = run_loop({"pipeline.filters.0.params.max_width=0.01", "pipeline.fallback_segmenter={plugin: test_segmenter}"});
+  CHECK(none.summary.stop_reason == StopReason::NoFeasibleGrasp);
+  CHECK(none.summary.stop_message.find("fallback segmentation") != std::string::npos);
+}
+
 TEST_CASE("pick loop: failing grasps stop at the attempt limit") {
   auto r = run_loop({"devices.gripper.params.grasps_hold=false", "loop.max_attempts=4"});
   CHECK(r.summary.stop_reason == StopReason::AttemptLimit);

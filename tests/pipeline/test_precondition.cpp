@@ -1,6 +1,6 @@
 // The paper's precondition (§5.1, issue 6 §Tests): each object of the paper11 set, alone on
 // the table, is picked by the whole pipeline of configs/sim_paper.yaml (simulated Kinect ->
-// table_watershed -> parallel_lines -> filters -> interference -> equilibrium robustness ->
+// depth_clusters (fallback: connected regions) -> parallel_lines -> filters -> interference -> equilibrium robustness ->
 // sim_ur5 / sim_2f85), loaded through the plugins exactly as `pilegrasp run` loads them.
 #include <catch2/catch.hpp>
 
@@ -61,16 +61,10 @@ void check_picked_first_try(const std::vector<std::string>& names) {
 
 TEST_CASE("precondition: each paper11 object alone on the table is picked by the pipeline") {
   // Seeds 100 + i: one random resting pose per object (the same on every run).
-  check_picked_first_try({"bath_duck", "squeaky_ball", "spoons", "plastic_toy", "tape_roll", "marker", "sponge",
-                          "bottle", "wooden_block"});
-}
-
-// Known failures (reported to the lead): every hypothesis on the egg tray and on the two-layer
-// eraser is rejected by finger_collision with include_own_object (sim_paper.yaml), which the
-// tape roll needs (without it the pads come down on the roll's outer wall). Kept visible
-// (Catch2 reports them) without failing the suite until the own-object check is fixed.
-TEST_CASE("precondition: squeaking_eggs and whiteboard_eraser alone on the table", "[!mayfail]") {
-  check_picked_first_try({"squeaking_eggs", "whiteboard_eraser"});
+  // The egg tray and the two-layer eraser can be split into pieces whose fingers
+  // land on each other; the fallback segmentation (sim_paper.yaml) picks them as one object.
+  check_picked_first_try({"bath_duck", "squeaky_ball", "squeaking_eggs", "whiteboard_eraser", "spoons", "plastic_toy",
+                          "tape_roll", "marker", "sponge", "bottle", "wooden_block"});
 }
 
 TEST_CASE("only_object: a name not in the set is a configuration error") {

@@ -7,6 +7,8 @@
 #include <fstream>
 #include <random>
 
+#include <optional>
+
 using namespace pilegrasp;
 using namespace pilegrasp::sim;
 
@@ -168,6 +170,31 @@ TEST_CASE("the same seed gives the same pile, bit for bit", "[sim][pile]") {
   }
   CHECK(hits > 0);
   CHECK_FALSE(gt->object_at(0.24, 0.24 + 0.5).has_value());
+}
+
+TEST_CASE("a pile with an object thrown past the workspace edge is dropped again", "[sim][pile]") {
+  // §5.1: a trial's pile lies in the workspace. Find a seed whose first drop throws an object
+  // out (round objects roll); the redrawn pile must lie inside and be reproducible.
+  std::optional<std::uint64_t> redrawn_seed;
+  for (std::uint64_t seed = 1; seed <= 40 && !redrawn_seed; ++seed) {
+    auto cell = make_cell(seed);
+    CHECK(cell->ground_truth()->objects_out_of_workspace.empty());
+    if (cell->last_pile_redraws() > 0) redrawn_seed = seed;
+  }
+  REQUIRE(redrawn_seed);
+  auto first_drop_only = std::make_unique<SimCell>();
+  Parameters p = Parameters::defaults(SimCell::schema());
+  p.set("max_pile_redraws", std::int64_t{0});
+  PluginContext ctx;
+  ctx.instance_name = "test.cell";
+  ctx.seed = *redrawn_seed;
+  first_drop_only->configure(p, ctx);
+  CHECK(first_drop_only->last_pile_redraws() == 0);
+  CHECK_FALSE(first_drop_only->ground_truth()->objects_out_of_workspace.empty());
+  auto a = make_cell(*redrawn_seed), b = make_cell(*redrawn_seed);
+  REQUIRE(a->last_pile_redraws() == b->last_pile_redraws());
+  for (int i = 0; i < a->object_count(); ++i)
+    CHECK(std::memcmp(a->object_pose(i).position.data(), b->object_pose(i).position.data(), sizeof(double) * 3) == 0);
 }
 
 TEST_CASE("paper11 objects are graspable within 85 mm and plausibly heavy", "[sim][objects]") {

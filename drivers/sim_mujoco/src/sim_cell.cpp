@@ -76,6 +76,8 @@ ParamSchema SimCell::schema() {
       ParamBuilder("drop_box_jitter").number(d.drop_box_jitter).range(0, 0.2).unit("m").doc("random offset of the drop box"),
       ParamBuilder("wall_release_time").number(d.wall_release_time).range(0.05, 5).unit("s").doc("when the drop box walls vanish"),
       ParamBuilder("settle_time").number(d.settle_time).range(0.1, 20).unit("s").doc("maximum settling time after the release"),
+      ParamBuilder("max_pile_redraws").integer(d.max_pile_redraws).range(0, 1000).unit("1")
+          .doc("a pile with an object settled outside the workspace is dropped again from a derived seed, up to this many times (0 = keep the first drop)"),
       ParamBuilder("tool_length").number(d.tool_length).range(0, 0.5).unit("m").doc("UR5 flange to TCP"),
       ParamBuilder("tcp_above_tips").number(d.tcp_above_tips).range(0, 0.1).unit("m").doc("TCP height above the pad tips (tool z points down)"),
       ParamBuilder("min_tip_clearance").number(d.min_tip_clearance).range(-0.01, 0.05).unit("m").doc("moves are raised so the pad tips stay this far above the table"),
@@ -115,6 +117,7 @@ void SimCell::do_configure(const Parameters& p) {
   s.drop_box_jitter = p.get_double("drop_box_jitter");
   s.wall_release_time = p.get_double("wall_release_time");
   s.settle_time = p.get_double("settle_time");
+  s.max_pile_redraws = static_cast<int>(p.get_int("max_pile_redraws"));
   s.tool_length = p.get_double("tool_length");
   s.tcp_above_tips = p.get_double("tcp_above_tips");
   s.min_tip_clearance = p.get_double("min_tip_clearance");
@@ -183,11 +186,34 @@ void SimCell::set_hand(const GripperDescription& g, const HandModelSettings& mod
 }
 
 void SimCell::build_pile(std::uint64_t seed) {
+  // Redraw r > 0 uses a seed derived from (seed, r), so a pile that is valid at its first drop
+  // stays bit-identical, and every pile still depends on its seed only.
+  last_pile_redraws_ = 0;
+  for (int redraw = 0;; ++redraw) {
+    std::uint64_t drop_seed = seed;
+    if (redraw > 0) {
+      std::uint64_t z = seed + 0x9E3779B97F4A7C15ULL * static_cast<std::uint64_t>(redraw);  // splitmix64 step
+      z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
+      z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
+      drop_seed = z ^ (z >> 31);
+    }
+    drop_pile(drop_seed, seed);
+    pile_seed_ = seed;  // a later rebuild (set_hand) replays the whole sequence from here
+    const auto truth = ground_truth();
+    if (!truth || truth->objects_out_of_workspace.empty() || redraw >= settings_.max_pile_redraws) {
+      // Still outside after the last redraw: kept; the ground truth counts those objects as left.
+      last_pile_redraws_ = redraw;
+      return;
+    }
+  }
+}
+
+void SimCell::drop_pile(std::uint64_t seed, std::uint64_t pile_seed) {
   const CellSettings& s = settings_;
   std::mt19937_64 rng(seed);
   std::uniform_real_distribution<double> unit(0.0, 1.0);
   std::normal_distribution<double> gauss(0.0, 1.0);
-  const std::uint64_t shape_seed = s.shape_seed >= 0 ? static_cast<std::uint64_t>(s.shape_seed) : seed;
+  const std::uint64_t shape_seed = s.shape_seed >= 0 ? static_cast<std::uint64_t>(s.shape_seed) : pile_seed;
   std::vector<ObjectSpec> objects =
       objects_from_spec(s.objects, shape_seed, s.max_mesh_objects, s.mesh_density, s.mesh_friction, s.mesh_scale);
   if (!s.only_object.empty()) {

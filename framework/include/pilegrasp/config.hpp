@@ -38,6 +38,9 @@ struct AppConfig {
   std::string path;                            ///< the top file
   std::vector<std::string> plugin_paths;       ///< absolute
   std::optional<PluginSelection> segmenter, change_detector, sampler, ranker, index;
+  /// Optional coarser segmenter, planned with only when the main segmentation leaves no
+  /// feasible grasp (e.g. a rigid multi-part object split into pieces that block each other).
+  std::optional<PluginSelection> fallback_segmenter;
   std::vector<PluginSelection> filters;
   std::optional<GripperDescription> gripper;
   std::string gripper_file;

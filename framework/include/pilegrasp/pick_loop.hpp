@@ -41,6 +41,8 @@ struct AttemptRecord {
   bool gripper_holding = false;  ///< the gripper's own object detection after the lift
   int hypotheses_regenerated = 0;
   int hypotheses_reused = 0;
+  /// Planned with `pipeline.fallback_segmenter`: the main segmentation left no feasible grasp.
+  bool fallback_segmentation = false;
 };
 
 struct RunSummary {
@@ -72,6 +74,7 @@ class PickLoop {
   GripperDescription gripper_;
   LoopConfig loop_;
   Planner planner_;
+  std::optional<Planner> fallback_planner_;  ///< with pipeline.fallback, its own state
   std::vector<AttemptRecord> attempts_;
 };
 

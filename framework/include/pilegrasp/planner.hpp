@@ -10,6 +10,7 @@
 #include <pilegrasp/loader.hpp>
 
 #include <map>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -24,6 +25,9 @@ struct Pipeline {
   PluginHandle<ObjectRanker> ranker;             ///< optional: without it, objects keep scene order
   PluginHandle<RobustnessIndex> index;
   std::string index_name;                        ///< plugin name, for reports
+  /// Optional: the same steps with a coarser segmenter (`pipeline.fallback_segmenter`), which
+  /// the pick loop plans with only when this pipeline finds no feasible grasp.
+  std::shared_ptr<Pipeline> fallback;
 };
 
 struct ChosenGrasp {

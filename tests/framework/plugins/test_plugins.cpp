@@ -129,9 +129,11 @@ class ScriptedGripper final : public Gripper {
 
 class DecodingSegmenter final : public Segmenter {
  public:
-  static ParamSchema schema() { return {}; }
+  static ParamSchema schema() {
+    return {ParamBuilder("half_size").number(0.02).range(0.001, 0.2).unit("m").doc("half side of each square footprint")};
+  }
  protected:
-  void do_configure(const Parameters&) override {}
+  void do_configure(const Parameters& p) override { half_ = p.get_double("half_size"); }
   std::vector<DetectedObject> do_segment(const RgbdFrame& f) override {
     std::vector<DetectedObject> out;
     for (int k = 0; k < test_world::kFrameWidth; ++k) {
@@ -139,15 +141,16 @@ class DecodingSegmenter final : public Segmenter {
       DetectedObject o;
       o.id = k + 1;
       const double x = test_world::object_x(k);
-      o.polygon_m = {{x - 0.02, -0.02}, {x + 0.02, -0.02}, {x + 0.02, 0.02}, {x - 0.02, 0.02}};
+      o.polygon_m = {{x - half_, -half_}, {x + half_, -half_}, {x + half_, half_}, {x - half_, half_}};
       o.centroid_m = {x, 0, 0.02};
-      o.area_m2 = 0.0016;
+      o.area_m2 = 4 * half_ * half_;
       o.top_height_m = 0.04;
       o.volume_m3 = 0.0016 * 0.04;
       out.push_back(o);
     }
     return out;
   }
+  double half_ = 0.02;
 };
 
 class PinchSampler final : public GraspSampler {
@@ -162,9 +165,11 @@ class PinchSampler final : public GraspSampler {
       h.object_id = o.id;
       h.index_in_object = i;
       const double off = 0.002 * i;
-      h.contacts[0] = {{o.centroid_m.x() - 0.02, off, 0.02}, {-1, 0, 0}};
-      h.contacts[1] = {{o.centroid_m.x() + 0.02, off, 0.02}, {1, 0, 0}};
-      h.width_m = 0.04;
+      double half = 0.02;  // across the footprint in x
+      if (!o.polygon_m.empty()) half = std::abs(o.polygon_m[1].x() - o.polygon_m[0].x()) / 2;
+      h.contacts[0] = {{o.centroid_m.x() - half, off, 0.02}, {-1, 0, 0}};
+      h.contacts[1] = {{o.centroid_m.x() + half, off, 0.02}, {1, 0, 0}};
+      h.width_m = 2 * half;
       h.centre = {o.centroid_m.x(), off, 0.02};
       h.approach_height_m = 0.02;
       h.object_centroid = o.centroid_m;

@@ -38,6 +38,9 @@ struct CellSettings {
   double drop_box_jitter = 0.05;     ///< m, random offset of the box from the centre
   double wall_release_time = 0.5;    ///< s after the start, the box walls vanish
   double settle_time = 3.0;          ///< s, maximum settling after the release
+  /// A pile with an object settled outside the workspace is dropped again from a derived seed,
+  /// up to this many times (§5.1: a trial's pile lies in the workspace); 0 keeps the first drop.
+  int max_pile_redraws = 20;
   double tool_length = 0.16;         ///< m, flange to TCP along the flange z axis
   double tcp_above_tips = 0.01;      ///< m, TCP lies this far above the pad tips
   double min_tip_clearance = 0.002;  ///< m, moves never put the pad tips lower above the table
@@ -150,6 +153,8 @@ class SimCell final : public Cell {
   /// Steps of kinematic transit (physics skipped, see CellSettings::fast_transit).
   [[nodiscard]] std::uint64_t skipped_step_count() const;
   [[nodiscard]] double last_settle_time() const { return last_settle_time_; }
+  /// How many times the last pile was dropped again because an object settled outside the workspace.
+  [[nodiscard]] int last_pile_redraws() const { return last_pile_redraws_; }
   /// Advance the physics (gripper control runs every step).
   void step(double seconds);
 
@@ -169,6 +174,7 @@ class SimCell final : public Cell {
 
  private:
   void build_pile(std::uint64_t seed);
+  void drop_pile(std::uint64_t seed, std::uint64_t pile_seed);
   void rebuild(const std::vector<ObjectSpec>& objects, const std::vector<Pose>& poses, bool with_drop_box,
                const Eigen::Vector2d& drop_centre, double drop_wall_height);
   void physics_step();
@@ -190,6 +196,7 @@ class SimCell final : public Cell {
   std::uint64_t scene_generation_ = 0;  ///< incremented whenever the scene is rebuilt
   std::vector<ObjectPlacement> scene_;  ///< when load_scene was used instead of a pile
   double last_settle_time_ = 0.0;
+  int last_pile_redraws_ = 0;
 };
 
 }  // namespace pilegrasp::sim
