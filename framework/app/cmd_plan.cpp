@@ -221,7 +221,20 @@ int plan_command(const PlanOptions& opt, const GlobalOptions& g) {
   options.min_index_value = host.config.loop.min_index_value;
   Planner planner(pipeline, *host.config.gripper, options);
   // One frame offline: no cell, so no inverse kinematics; the reachability filter keeps all.
-  const PlanResult result = planner.plan(frame);
+  PlanResult result = planner.plan(frame);
+  // As the pick loop does: no feasible grasp on the main segmentation -> the fallback's plan.
+  bool used_fallback = false;
+  if (!result.chosen && !result.scene.objects.empty() && pipeline.fallback) {
+    Planner coarse_planner(*pipeline.fallback, *host.config.gripper, options);
+    PlanResult coarse = coarse_planner.plan(frame);
+    if (coarse.chosen) {
+      std::cout << "main segmentation: " << result.reason << "; planned on the fallback segmentation\n";
+      result = std::move(coarse);
+      used_fallback = true;
+    } else {
+      result.reason += "; the fallback segmentation: " + coarse.reason;
+    }
+  }
   // Without camera_to_table in the input, draw in the table frame the segmenter fitted.
   if (!frame.has_camera_to_table && result.camera_to_table) {
     frame.camera_to_table = *result.camera_to_table;
@@ -235,6 +248,7 @@ int plan_command(const PlanOptions& opt, const GlobalOptions& g) {
   doc["input"] = from_pcd ? json{{"pcd", opt.pcd}} : json{{"color", opt.color}, {"depth", opt.depth}, {"camera", opt.camera}};
   doc["index_name"] = pipeline.index_name;
   doc["gripper"] = host.config.gripper->name;
+  doc["fallback_segmentation"] = used_fallback;
   write_atomically(out / "plan.json", doc.dump(2));
   write_plan_overlay(out / "overlay.png", result, frame);
 
