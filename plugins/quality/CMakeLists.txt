@@ -5,7 +5,7 @@ find_library(GLPK_LIBRARY glpk REQUIRED)
 find_path(GLPK_INCLUDE_DIR glpk.h REQUIRED)
 
 pilegrasp_add_algorithm_library(pilegrasp_quality
-  SOURCES src/geometry.cpp src/min_norm.cpp src/qhull_backend.cpp src/fast_hull.cpp src/epa.cpp src/indices.cpp
+  SOURCES src/geometry.cpp src/min_norm.cpp src/qhull_backend.cpp src/fast_hull.cpp src/epa.cpp src/indices.cpp src/ranking.cpp
   PRIVATE_LIBS ${QHULL_R_LIBRARY} ${GLPK_LIBRARY}
   INCLUDE ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_include_directories(pilegrasp_quality PRIVATE ${QHULL_R_INCLUDE_DIR} ${GLPK_INCLUDE_DIR})

@@ -6,3 +6,4 @@ pilegrasp_add_test(test_quality_fast_vs_reference SOURCES test_fast_vs_reference
 set_tests_properties(test_quality_fast_vs_reference PROPERTIES ENVIRONMENT "PILEGRASP_QUALITY_EQUIVALENCE_GRASPS=60")
 add_test(NAME test_quality_fast_vs_reference_1000 COMMAND test_quality_fast_vs_reference)
 set_tests_properties(test_quality_fast_vs_reference_1000 PROPERTIES TIMEOUT 3600 LABELS long)
+pilegrasp_add_test(test_quality_ranking SOURCES test_ranking.cpp LIBS pilegrasp_quality TIMEOUT 120)

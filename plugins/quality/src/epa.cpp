@@ -226,7 +226,15 @@ EpaResult run(const Oracle& support, const BoxSupport& box_support, const std::v
     pts.push_back(p);
     seen[static_cast<std::size_t>(id)] = true;
   };
-  for (const Vec6& s : seeds) try_add(s);
+  for (const Vec6& s : seeds) {
+    try_add(s);
+    if (upper < stop_below) {  // a warm direction already proves s < stop_below
+      out.status = EpaResult::Below;
+      out.value = upper;
+      out.normal = best_n;
+      return out;
+    }
+  }
   for (int k = 0; k < 6 && pts.size() < 7; ++k) {
     try_add(Vec6::Unit(k));
     try_add(-Vec6::Unit(k));

@@ -18,6 +18,22 @@ Eigen::Matrix3d cross_matrix(const Eigen::Vector3d& r) {
 
 bool finite(const Eigen::Vector3d& v) { return v.allFinite(); }
 
+// Canonical base vertices (1, +-e_a, +-e_b): column d * 6 + e, d over (+t, -t, +b, -b), e over
+// (+u, -u, +t, -t, +b, -b).
+const Eigen::Matrix<double, 6, 24>& canonical_base() {
+  static const Eigen::Matrix<double, 6, 24> z = [] {
+    Eigen::Matrix<double, 6, 24> m = Eigen::Matrix<double, 6, 24>::Zero();
+    for (int d = 0; d < 4; ++d)
+      for (int e = 0; e < 6; ++e) {
+        m(0, d * 6 + e) = 1.0;
+        m(1 + d / 2, d * 6 + e) = (d % 2 == 0) ? 1.0 : -1.0;
+        m(3 + e / 2, d * 6 + e) = (e % 2 == 0) ? 1.0 : -1.0;
+      }
+    return m;
+  }();
+  return z;
+}
+
 std::string vec_field(const char* name, std::size_t i, const char* what) {
   std::ostringstream os;
   os << "contacts[" << i << "]." << name << ": " << what;
@@ -98,6 +114,8 @@ GraspGeometry build_geometry(const GraspWrenchInput& grasp, const ContactModel& 
   const Eigen::Vector3d vertical = model.vertical.normalized();
 
   GraspGeometry g;
+  g.contact_map.reserve(grasp.contacts.size());
+  g.mapped_base.reserve(grasp.contacts.size());
   g.fingers = static_cast<int>(grasp.contacts.size());
   g.fbar = model.max_grip_force;
   g.mu_f = model.friction_coefficient;
@@ -136,18 +154,8 @@ GraspGeometry build_geometry(const GraspWrenchInput& grasp, const ContactModel& 
     map.block<3, 3>(3, 0) = -cross_matrix(r) / g.rho;
     map.block<3, 3>(3, 3) = -Eigen::Matrix3d::Identity() / g.rho;
     const Mat6 T = map * contact;
-    Mat6X wi(6, 24);
-    for (int d = 0; d < 4; ++d) {
-      for (int e = 0; e < 6; ++e) {
-        Vec6 z = Vec6::Zero();
-        z[0] = 1.0;
-        z[1 + d / 2] = (d % 2 == 0) ? 1.0 : -1.0;  // +t, -t, +b, -b
-        z[3 + e / 2] = (e % 2 == 0) ? 1.0 : -1.0;  // +u, -u, +t, -t, +b, -b
-        wi.col(d * 6 + e) = T * z;
-      }
-    }
     g.contact_map.push_back(T);
-    g.mapped_base.push_back(std::move(wi));
+    g.mapped_base.emplace_back(T * canonical_base());
   }
 
   // Box axes (spec §2, E_frame).
@@ -180,11 +188,22 @@ GraspGeometry build_geometry(const GraspWrenchInput& grasp, const ContactModel& 
   std::vector<int> active;
   for (int k = 0; k < 6; ++k)
     if (g.box_half[k] > 0) active.push_back(k);
+  // Vertices in Gray-code order (one signed column flips per step), same set as all sign patterns.
   const int nv = 1 << active.size();
-  for (int mask = 0; mask < nv; ++mask) {
-    Vec6 sigma = Vec6::Zero();
-    for (std::size_t j = 0; j < active.size(); ++j) sigma[active[j]] = (mask >> j) & 1 ? 1.0 : -1.0;
-    g.box_vertices.push_back(g.box_center + g.box_axes * g.box_half.cwiseProduct(sigma));
+  g.box_vertices.reserve(static_cast<std::size_t>(nv));
+  std::array<Vec6, 6> cols;
+  Vec6 v = g.box_center;
+  for (std::size_t j = 0; j < active.size(); ++j) {
+    cols[j] = g.box_axes.col(active[j]) * g.box_half[active[j]];
+    v -= cols[j];
+  }
+  g.box_vertices.push_back(v);
+  for (int step = 1; step < nv; ++step) {
+    const int bit = __builtin_ctz(static_cast<unsigned>(step));
+    const int gray = step ^ (step >> 1);
+    if ((gray >> bit) & 1) v += 2.0 * cols[static_cast<std::size_t>(bit)];
+    else v -= 2.0 * cols[static_cast<std::size_t>(bit)];
+    g.box_vertices.push_back(v);
   }
   g.load.setZero();
   g.load.head<3>() = -grasp.mass_kg * box.gravity * vertical;

@@ -5,6 +5,9 @@
 
 #include <Eigen/Core>
 
+#include <array>
+#include <cstddef>
+#include <cstdint>
 #include <limits>
 #include <string>
 #include <vector>
@@ -126,6 +129,40 @@ inline Vec6 direction_in_box_frame(const GraspGeometry& g, const Vec6& n) { retu
 inline Vec6 direction_from_box_frame(const GraspGeometry& g, const Vec6& n) { return g.box_axes * n; }
 /// Same for k: min over directions with h_E(n) > 0 of h_C'(n) / h_E(n).
 double scaling_upper_bound(const GraspGeometry& g, const std::vector<Vec6>& directions);
+
+/// Ranking one object's grasp hypotheses by s with bounds (issue 3, "bounds for ranking").
+/// The result is the grasp an exhaustive exact evaluation picks: the largest s. Values within
+/// kTieTolerance (relative, 1e-9, far below s's 1e-6 N accuracy) count as equal: then the result is
+/// one of the tied grasps, with s equal to the maximum to that tolerance. A grasp is skipped only when
+/// some direction n proves s <= best + tie (h_C'(n) - h_E(n) is an upper bound on s for every n);
+/// every other grasp is evaluated exactly.
+/// Directions come from the binding normals of grasps already evaluated (kept in the box's frame,
+/// so they carry over between neighbouring hypotheses and between calls).
+struct RankingOutcome {
+  std::ptrdiff_t best = -1;        ///< index into the input, -1 when empty
+  RobustnessResult result;         ///< exact result of the best grasp
+  std::size_t exact = 0;           ///< exact evaluations run to the end
+  std::size_t early_exits = 0;     ///< evaluations stopped once s < best was proven
+  std::size_t bounded_out = 0;     ///< grasps never evaluated (bound below best)
+};
+class RobustnessRanker {
+ public:
+  RobustnessRanker(const ContactModel& model, const WrenchBox& box) : model_(model), box_(box) {}
+  RankingOutcome rank(const std::vector<GraspWrenchInput>& grasps);
+  /// Directions remembered between calls (box frame), newest first.
+  [[nodiscard]] const std::vector<Vec6>& remembered_normals() const { return recent_; }
+  void remember(const GraspGeometry& g, const Vec6& normal);
+  static constexpr std::size_t kRemembered = 8;
+  static constexpr double kTieTolerance = 1e-9;
+  /// Remembers the face pair (vertex masks of the two fingers' faces) of a binding facet.
+  void remember_face_pair(const GraspGeometry& g, const Vec6& normal);
+
+ private:
+  std::vector<std::array<std::uint32_t, 2>> face_pairs_;
+  ContactModel model_;
+  WrenchBox box_;
+  std::vector<Vec6> recent_;
+};
 
 /// Distance from e to conv of the columns of `points` (Wolfe's min-norm point, spec §5.3).
 struct MinNormResult {
