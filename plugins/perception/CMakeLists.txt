@@ -1,12 +1,15 @@
 # Perception (issue 4): table removal, watershed / depth-cluster segmentation, top-view
 # footprints, change detection. OpenCV stays inside the .cpp files.
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc)
+# PCL for the table-plane RANSAC; only common + sample_consensus (no VTK, unlike pcl_io).
+find_package(PCL 1.13 REQUIRED COMPONENTS common sample_consensus)
 
 pilegrasp_add_algorithm_library(pilegrasp_perception
   SOURCES src/table_frame.cpp src/object_extraction.cpp src/watershed.cpp src/depth_clusters.cpp
           src/footprint.cpp src/segmenters.cpp src/frame_difference.cpp
-  PRIVATE_LIBS opencv_core opencv_imgproc
+  PRIVATE_LIBS opencv_core opencv_imgproc pcl_common pcl_sample_consensus
   INCLUDE ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_include_directories(pilegrasp_perception SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
 
 pilegrasp_add_plugin(pilegrasp_perception_plugins SOURCES src/plugins.cpp LIBS pilegrasp_perception)
 

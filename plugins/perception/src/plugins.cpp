@@ -48,13 +48,12 @@ pp::TableSource table_source(const std::string& w) {
   return w == "frame" ? pp::TableSource::Frame : w == "fit" ? pp::TableSource::Fit : pp::TableSource::Auto;
 }
 
-void read_common(const Parameters& p, std::uint64_t seed, pp::TableSource& table, pp::PlaneFitOptions& fit,
+void read_common(const Parameters& p, pp::TableSource& table, pp::PlaneFitOptions& fit,
                  pp::ExtractionOptions& ex, pp::FootprintOptions& fp) {
   table = table_source(p.get_string("table"));
   fit.inlier_distance = p.get_double("plane_inlier_distance");
   fit.iterations = static_cast<int>(p.get_int("plane_iterations"));
   fit.max_tilt_deg = p.get_double("plane_max_tilt_deg");
-  fit.seed = seed == 0 ? 1 : seed;
   ex.min_height = p.get_double("min_height");
   ex.max_height = p.get_double("max_height");
   if (ex.max_height <= ex.min_height)
@@ -124,7 +123,7 @@ class TableWatershed final : public pilegrasp::Segmenter {
   }
  protected:
   void do_configure(const Parameters& p) override {
-    read_common(p, context().seed, options_.table, options_.plane_fit, options_.extraction, options_.footprint);
+    read_common(p, options_.table, options_.plane_fit, options_.extraction, options_.footprint);
     auto& w = options_.watershed;
     w.marker_distance_ratio = p.get_double("marker_distance_ratio");
     w.min_marker_distance_px = p.get_double("min_marker_distance_px");
@@ -173,7 +172,7 @@ class DepthClusters final : public pilegrasp::Segmenter {
   }
  protected:
   void do_configure(const Parameters& p) override {
-    read_common(p, context().seed, options_.table, options_.plane_fit, options_.extraction, options_.footprint);
+    read_common(p, options_.table, options_.plane_fit, options_.extraction, options_.footprint);
     options_.clusters.tolerance = p.get_double("cluster_tolerance");
     options_.clusters.tolerance_per_metre = p.get_double("cluster_tolerance_per_metre");
     options_.clusters.min_points = static_cast<int>(p.get_int("min_cluster_points"));

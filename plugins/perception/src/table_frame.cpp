@@ -3,10 +3,14 @@
 #include <pilegrasp_perception/perception.hpp>
 
 #include <Eigen/Eigenvalues>
+#include <pcl/point_cloud.h>
+#include <pcl/point_types.h>
+#include <pcl/sample_consensus/ransac.h>
+#include <pcl/sample_consensus/sac_model_perpendicular_plane.h>
+#include <pcl/sample_consensus/sac_model_plane.h>
 
 #include <algorithm>
 #include <cmath>
-#include <random>
 #include <string>
 #include <vector>
 
@@ -51,25 +55,34 @@ TablePlane fit_table_plane(const RgbdFrame& frame, const PlaneFitOptions& option
   check_frame(frame);
   const auto pts = sample_points(frame, std::max(1, options.sample_stride));
   if (pts.size() < 3) throw InputError("table plane fit: fewer than 3 valid depth pixels in the frame");
-  std::mt19937_64 rng(options.seed);
-  std::uniform_int_distribution<std::size_t> pick(0, pts.size() - 1);
-  const double cos_max_tilt = std::cos(options.max_tilt_deg * M_PI / 180.0);
+  // PCL's RANSAC (its samplers use a fixed internal seed, so the fit is reproducible). With a
+  // tilt limit the model only accepts planes whose normal is within it of the optical axis.
+  pcl::PointCloud<pcl::PointXYZ>::Ptr cloud(new pcl::PointCloud<pcl::PointXYZ>);
+  cloud->reserve(pts.size());
+  for (const auto& p : pts) cloud->push_back(pcl::PointXYZ(static_cast<float>(p.x()), static_cast<float>(p.y()), static_cast<float>(p.z())));
+  pcl::SampleConsensusModel<pcl::PointXYZ>::Ptr model;
+  if (options.max_tilt_deg < 90.0) {
+    auto perpendicular = std::make_shared<pcl::SampleConsensusModelPerpendicularPlane<pcl::PointXYZ>>(cloud);
+    perpendicular->setAxis(Eigen::Vector3f::UnitZ());
+    perpendicular->setEpsAngle(options.max_tilt_deg * M_PI / 180.0);
+    model = perpendicular;
+  } else {
+    model = std::make_shared<pcl::SampleConsensusModelPlane<pcl::PointXYZ>>(cloud);
+  }
+  pcl::RandomSampleConsensus<pcl::PointXYZ> ransac(model, options.inlier_distance);
+  ransac.setMaxIterations(options.iterations);
   std::size_t best_count = 0;
   Eigen::Vector3d best_n = Eigen::Vector3d::UnitZ();
   double best_d = 0.0;
-  for (int it = 0; it < options.iterations; ++it) {
-    const auto& a = pts[pick(rng)];
-    const auto& b = pts[pick(rng)];
-    const auto& c = pts[pick(rng)];
-    Eigen::Vector3d n = (b - a).cross(c - a);
-    const double len = n.norm();
-    if (len < 1e-9) continue;
-    n /= len;
-    if (std::abs(n.z()) < cos_max_tilt - 1e-12) continue;
-    const double d = n.dot(a);
-    std::size_t count = 0;
-    for (const auto& p : pts) count += std::abs(n.dot(p) - d) < options.inlier_distance;
-    if (count > best_count) { best_count = count; best_n = n; best_d = d; }
+  if (ransac.computeModel()) {
+    Eigen::VectorXf k;
+    ransac.getModelCoefficients(k);
+    const Eigen::Vector3d n(k[0], k[1], k[2]);
+    if (k.size() == 4 && n.norm() > 1e-9) {
+      best_n = n.normalized();
+      best_d = -static_cast<double>(k[3]) / n.norm();  // a x + b y + c z + d = 0  ->  n . p = -d
+      for (const auto& p : pts) best_count += std::abs(best_n.dot(p) - best_d) < options.inlier_distance;
+    }
   }
   if (best_count < 3) throw InputError("table plane fit: no plane with inliers (check depth units)");
   // Least-squares refit on the inliers (smallest principal axis).

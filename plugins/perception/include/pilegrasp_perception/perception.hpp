@@ -33,7 +33,6 @@ struct PlaneFitOptions {
   int iterations = 300;
   int sample_stride = 4;          ///< use every n-th pixel in u and v
   double max_tilt_deg = 90.0;     ///< reject planes whose normal is further than this from the optical axis
-  std::uint64_t seed = 1;
 };
 
 /// A table plane in the camera frame: n · p = offset, n pointing towards the camera.
