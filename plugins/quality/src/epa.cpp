@@ -40,20 +40,7 @@ struct Facet {
 
 // Closed-form support of one finger's 24 base vectors in canonical coordinates c = T^T n:
 // max over (1, +-e_a, +-e_b) is c_0 + max(|c_1|, |c_2|) + max(|c_3|, |c_4|, |c_5|); col = argmax.
-// Canonical base vertices (1, +-e_a, +-e_b), columns in the order of GraspGeometry::mapped_base.
-const Eigen::Matrix<double, 6, 24>& kBase() {
-  static const Eigen::Matrix<double, 6, 24> z = [] {
-    Eigen::Matrix<double, 6, 24> m = Eigen::Matrix<double, 6, 24>::Zero();
-    for (int d = 0; d < 4; ++d)
-      for (int e = 0; e < 6; ++e) {
-        m(0, d * 6 + e) = 1.0;
-        m(1 + d / 2, d * 6 + e) = (d % 2 == 0) ? 1.0 : -1.0;
-        m(3 + e / 2, d * 6 + e) = (e % 2 == 0) ? 1.0 : -1.0;
-      }
-    return m;
-  }();
-  return z;
-}
+const Eigen::Matrix<double, 6, 24>& kBase() { return canonical_base(); }
 
 inline double finger_support(const Vec6& c, int& col) {
   const int d = std::abs(c[1]) >= std::abs(c[2]) ? (c[1] >= 0 ? 0 : 1) : (c[2] >= 0 ? 2 : 3);

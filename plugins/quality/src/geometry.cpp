@@ -1,4 +1,6 @@
 // Grasp model: contact frames, inscribed polytopes, wrench map, task box (spec §2-§4).
+#include "internal.hpp"
+
 #include <pilegrasp/quality/quality.hpp>
 #include <pilegrasp/status.hpp>
 
@@ -18,6 +20,16 @@ Eigen::Matrix3d cross_matrix(const Eigen::Vector3d& r) {
 
 bool finite(const Eigen::Vector3d& v) { return v.allFinite(); }
 
+
+std::string vec_field(const char* name, std::size_t i, const char* what) {
+  std::ostringstream os;
+  os << "contacts[" << i << "]." << name << ": " << what;
+  return os.str();
+}
+
+}  // namespace
+
+namespace detail {
 // Canonical base vertices (1, +-e_a, +-e_b): column d * 6 + e, d over (+t, -t, +b, -b), e over
 // (+u, -u, +t, -t, +b, -b).
 const Eigen::Matrix<double, 6, 24>& canonical_base() {
@@ -33,14 +45,7 @@ const Eigen::Matrix<double, 6, 24>& canonical_base() {
   }();
   return z;
 }
-
-std::string vec_field(const char* name, std::size_t i, const char* what) {
-  std::ostringstream os;
-  os << "contacts[" << i << "]." << name << ": " << what;
-  return os.str();
-}
-
-}  // namespace
+}  // namespace detail
 
 double GraspGeometry::support_contact_set(const Vec6& w) const {
   // W_i = T_i * {(1, +-e_a, +-e_b) : a in {t, b}, b in {u, t, b}} (canonical base vertices), so
@@ -155,7 +160,7 @@ GraspGeometry build_geometry(const GraspWrenchInput& grasp, const ContactModel& 
     map.block<3, 3>(3, 3) = -Eigen::Matrix3d::Identity() / g.rho;
     const Mat6 T = map * contact;
     g.contact_map.push_back(T);
-    g.mapped_base.emplace_back(T * canonical_base());
+    g.mapped_base.emplace_back(T * detail::canonical_base());
   }
 
   // Box axes (spec §2, E_frame).

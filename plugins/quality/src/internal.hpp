@@ -37,4 +37,8 @@ EpaResult epa_contact_set(const GraspGeometry& g, const std::vector<Vec6>& seeds
 /// P = conv(W_1 U W_2), E = {0} (eps_L1).
 EpaResult epa_union(const GraspGeometry& g);
 
+/// One finger's 24 canonical base vertices (1, +-e_a, +-e_b) as columns: d * 6 + e, d over
+/// (+t, -t, +b, -b), e over (+u, -u, +t, -t, +b, -b) (geometry.cpp).
+const Eigen::Matrix<double, 6, 24>& canonical_base();
+
 }  // namespace pilegrasp::quality::detail
