@@ -37,7 +37,7 @@ SingleRun pick_alone(const std::string& name, std::uint64_t seed) {
 
 }  // namespace
 
-void check_picked_first_try(const std::vector<std::string>& names) {
+void check_picked(const std::vector<std::string>& names, bool first_try_required) {
   int first_try = 0;
   for (std::size_t i = 0; i < names.size(); ++i) {
     const SingleRun r = pick_alone(names[i], 100 + i);
@@ -56,8 +56,10 @@ void check_picked_first_try(const std::vector<std::string>& names) {
     first_try += r.summary.attempts == 1 && r.summary.cleared;
   }
   // The paper's objects were all pickable; in the simulation every one must go on the first try.
-  CHECK(first_try == static_cast<int>(names.size()));
+  if (first_try_required) CHECK(first_try == static_cast<int>(names.size()));
 }
+
+void check_picked_first_try(const std::vector<std::string>& names) { check_picked(names, true); }
 
 TEST_CASE("precondition: each paper11 object alone on the table is picked by the pipeline") {
   // Seeds 100 + i: one random resting pose per object (the same on every run).
@@ -72,6 +74,10 @@ TEST_CASE("precondition: each paper11 object alone on the table is picked by the
 // first grasp on the egg tray is a 7 mm pinch of one piece and the first on the tape roll a
 // chord across its hole, and each is picked at the second attempt. Kept visible without
 // failing the suite until the cause is found.
+TEST_CASE("precondition: squeaking_eggs and tape_roll alone on the table are picked within three attempts") {
+  check_picked({"squeaking_eggs", "tape_roll"}, false);
+}
+
 TEST_CASE("precondition: squeaking_eggs and tape_roll alone on the table, first attempt", "[!mayfail]") {
   check_picked_first_try({"squeaking_eggs", "tape_roll"});
 }
