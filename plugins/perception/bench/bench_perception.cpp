@@ -20,9 +20,8 @@ const pilegrasp::RgbdFrame& pile_frame() {
   return scene.frame;
 }
 
-void BM_TableWatershed(benchmark::State& state) {
+void run_table_watershed(benchmark::State& state, const pp::TableWatershedOptions& o) {
   const auto& frame = pile_frame();
-  pp::TableWatershedOptions o;
   std::size_t n = 0;
   for (auto _ : state) {
     auto objects = pp::segment_table_watershed(frame, o);
@@ -31,20 +30,15 @@ void BM_TableWatershed(benchmark::State& state) {
   }
   state.counters["objects"] = static_cast<double>(n);
 }
+
+void BM_TableWatershed(benchmark::State& state) { run_table_watershed(state, pp::TableWatershedOptions{}); }
 BENCHMARK(BM_TableWatershed)->Unit(benchmark::kMillisecond)->Repetitions(5)->ReportAggregatesOnly(true);
 
 // The watershed on 2x2 blocks (option downscale: 2; outlines stay full resolution).
 void BM_TableWatershedHalfRes(benchmark::State& state) {
-  const auto& frame = pile_frame();
   pp::TableWatershedOptions o;
   o.watershed.downscale = 2;
-  std::size_t n = 0;
-  for (auto _ : state) {
-    auto objects = pp::segment_table_watershed(frame, o);
-    n = objects.size();
-    benchmark::DoNotOptimize(objects);
-  }
-  state.counters["objects"] = static_cast<double>(n);
+  run_table_watershed(state, o);
 }
 BENCHMARK(BM_TableWatershedHalfRes)->Unit(benchmark::kMillisecond)->Repetitions(5)->ReportAggregatesOnly(true);
 
