@@ -94,6 +94,7 @@ json summarize(const std::vector<json>& piles, const std::vector<std::string>& o
     long successes = 0, attempts = 0, left = 0, removed = 0, objects = 0, failed = 0, doubles = 0, ghosts = 0, pushed = 0,
          cleared = 0, ge9 = 0, contour_failures = 0, ghost_failures = 0;
     std::map<std::string, int> stop_reasons;
+    json faults = json::array();  // the piles that stopped on a fault, with the device's message
     std::map<int, int> removed_hist, doubles_hist, failed_hist;
     for (const auto& [k, pp] : recs) {
       const json& p = *pp;
@@ -113,6 +114,7 @@ json summarize(const std::vector<json>& piles, const std::vector<std::string>& o
       cleared += c ? 1 : 0;
       ge9 += p["removed"].get<long>() >= 9 ? 1 : 0;
       stop_reasons[p["stop_reason"].get<std::string>()]++;
+      if (p["stop_reason"] == "fault") faults.push_back({{"pile", p["pile"]}, {"message", p.value("stop_message", std::string())}});
       removed_hist[p["removed"].get<int>()]++;
       doubles_hist[p["doubles"].get<int>()]++;
       failed_hist[p["failed"].get<int>()]++;
@@ -147,6 +149,7 @@ json summarize(const std::vector<json>& piles, const std::vector<std::string>& o
     v["vgn_percent_cleared"] = num(objects > 0 ? static_cast<double>(removed) / static_cast<double>(objects) : std::nan(""));
     v["share_piles_ge9_removed"] = num(n_piles > 0 ? static_cast<double>(ge9) / n_piles : std::nan(""));
     v["stop_reasons"] = stop_reasons;
+    v["faults"] = faults;
     json t1 = json::object(), t2d = json::object(), t2f = json::object();
     for (auto [k, c] : removed_hist) t1[std::to_string(k)] = c;
     for (auto [k, c] : doubles_hist) t2d[std::to_string(k)] = c;

@@ -68,7 +68,10 @@ json pile_record(const std::string& variant, int k, std::uint64_t seed, const Ru
     detail.push_back({{"target_truth_id", a.target_truth_id ? json(*a.target_truth_id) : json(nullptr)},
                       {"lifted_ids", a.lifted_ids},
                       {"outcome", to_string(a.outcome)},
-                      {"index_value", number_or_null(a.grasp.index.value)}});
+                      {"index_value", number_or_null(a.grasp.index.value)},
+                      {"width", a.grasp.grasp.width_m},
+                      {"fallback_segmentation", a.fallback_segmentation},
+                      {"message", a.message}});
   }
   int left = std::max(0, s.objects - s.removed);
   if (truth_end) left = static_cast<int>(truth_end->objects_in_workspace.size() + truth_end->objects_out_of_workspace.size());
@@ -76,7 +79,7 @@ json pile_record(const std::string& variant, int k, std::uint64_t seed, const Ru
          {"attempts", s.attempts}, {"successes", successes}, {"failed", failed}, {"doubles", doubles},
          {"ghost_attempts", ghosts}, {"ghost_failures", ghost_fail}, {"contour_failures", contour_fail},
          {"pushed_out", pushed}, {"left", left}, {"cleared", s.cleared}, {"stop_reason", to_string(s.stop_reason)},
-         {"grasp_success", s.grasp_success}, {"plan_ms", plan_ms}, {"wall_s", wall_s}, {"attempt_outcomes", detail}};
+         {"stop_message", s.stop_message}, {"grasp_success", s.grasp_success}, {"plan_ms", plan_ms}, {"wall_s", wall_s}, {"attempt_outcomes", detail}};
   return rec;
 }
 

@@ -103,6 +103,7 @@ json plan_json(const PlanResult& r, const RgbdFrame& frame, const std::string& i
   doc["timings_ms"] = {{"segment", t.segment},           {"sample", t.sample}, {"filter", t.filter},
                        {"interference", t.interference}, {"robustness", t.robustness}, {"total", t.total}};
   doc["exact_evaluations"] = r.exact_evaluations;
+  doc["early_exits"] = r.early_exits;
   return doc;
 }
 
@@ -217,8 +218,7 @@ int plan_command(const PlanOptions& opt, const GlobalOptions& g) {
   if (!host.config.gripper) throw ConfigError(opt.config, "plan needs a `gripper:` description");
   RgbdFrame frame = from_pcd ? load_pcd(opt.pcd).frame : load_rgbd(opt.color, opt.depth, load_camera_file(opt.camera));
   Pipeline pipeline = build_pipeline(host, opt.seed);
-  PlannerOptions options;
-  options.min_index_value = host.config.loop.min_index_value;
+  const PlannerOptions options = planner_options(host.config.loop);
   Planner planner(pipeline, *host.config.gripper, options);
   // One frame offline: no cell, so no inverse kinematics; the reachability filter keeps all.
   PlanResult result = planner.plan(frame);

@@ -405,6 +405,10 @@ ParamSchema loop_schema() {
       ParamBuilder("min_index_value").number(0.0).range(-1e9, 1e9).unit("index unit").doc("grasps whose index value is below this are not feasible"),
       ParamBuilder("bin_position").numbers({}, std::nullopt).unit("m").doc("table-frame drop point [x, y, z]; empty = the cell's bin"),
       ParamBuilder("change_detection").boolean(true).doc("reuse hypotheses of unchanged objects (needs pipeline.change_detector)"),
+      ParamBuilder("failure_memory").integer(4).range(0, 1000).unit("plans").doc("retry policy: for this many plans after a failed grasp, its object is tried last and grasps like it last within the object (0 = off)"),
+      ParamBuilder("failure_radius").number(0.02).range(0.0, 1.0).unit("m").doc("retry policy: a grasp centre this near a failed one is in the same place"),
+      ParamBuilder("failure_yaw_deg").number(20.0).range(0.0, 90.0).unit("deg").doc("retry policy: a grasp yaw this near a failed one is the same direction"),
+      ParamBuilder("rebound").boolean(true).doc("ask the index for each candidate's bound again just before its exact evaluation"),
   };
 }
 
@@ -601,6 +605,10 @@ AppConfig load_config(const std::string& path, const std::vector<std::string>& s
       cfg.loop.acceleration = p.get_double("acceleration");
       cfg.loop.min_index_value = p.get_double("min_index_value");
       cfg.loop.use_change_detection = p.get_bool("change_detection");
+      cfg.loop.failure_memory = static_cast<int>(p.get_int("failure_memory"));
+      cfg.loop.failure_radius = p.get_double("failure_radius");
+      cfg.loop.failure_yaw_deg = p.get_double("failure_yaw_deg");
+      cfg.loop.rebound = p.get_bool("rebound");
       auto bin = vec(p, "bin_position");
       if (!bin.empty()) {
         if (bin.size() != 3) doc.fail(value["bin_position"], join(key, "bin_position"), "loop.bin_position: expected 3 numbers");
@@ -667,6 +675,16 @@ AppConfig load_config(const std::string& path, const std::vector<std::string>& s
   for (const auto& [name, spec] : sections_registry())
     if (!cfg.sections.count(name)) cfg.sections[name] = Parameters::defaults(spec.schema);
   return cfg;
+}
+
+PlannerOptions planner_options(const LoopConfig& loop) {
+  PlannerOptions o;
+  o.min_index_value = loop.min_index_value;
+  o.rebound = loop.rebound;
+  o.failure_memory = loop.failure_memory;
+  o.failure_radius = loop.failure_radius;
+  o.failure_yaw_rad = loop.failure_yaw_deg * M_PI / 180.0;
+  return o;
 }
 
 }  // namespace pilegrasp

@@ -145,6 +145,13 @@ IndexResult RobustnessIndex::evaluate(const GraspWrenchInput& grasp) {
   return do_evaluate(grasp);
 }
 
+IndexResult RobustnessIndex::evaluate_above(const GraspWrenchInput& grasp, double floor) {
+  const std::string problem = check_wrench_input(grasp);
+  if (!problem.empty()) throw InputError(instance_name() + ": " + problem);
+  CallTimer t(*this);
+  return do_evaluate_above(grasp, floor);
+}
+
 double RobustnessIndex::score_upper_bound(const GraspWrenchInput& grasp) {
   const std::string problem = check_wrench_input(grasp);
   if (!problem.empty()) throw InputError(instance_name() + ": " + problem);

@@ -40,8 +40,8 @@ PickLoop::PickLoop(Pipeline& pipeline, Devices& devices, GripperDescription grip
       devices_(devices),
       gripper_(std::move(gripper)),
       loop_(loop),
-      planner_(pipeline, gripper_, PlannerOptions{loop.min_index_value, true, 1e-9}) {
-  if (pipeline.fallback) fallback_planner_.emplace(*pipeline.fallback, gripper_, PlannerOptions{loop.min_index_value, true, 1e-9});
+      planner_(pipeline, gripper_, planner_options(loop)) {
+  if (pipeline.fallback) fallback_planner_.emplace(*pipeline.fallback, gripper_, planner_options(loop));
 }
 
 Status PickLoop::execute(const ChosenGrasp& chosen, AttemptRecord& record) {

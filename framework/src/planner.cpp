@@ -64,7 +64,15 @@ ObjectChoice choose_in_object(const std::vector<GraspHypothesis>& hypotheses, co
         if (std::min(bound[k], index.score_upper_bound(hypotheses[i].wrench_input())) < floor) continue;
       }
     }
-    IndexResult res = index.evaluate(hypotheses[i].wrench_input());
+    // Once a best exists, a candidate only matters if it reaches the tie window: let the index
+    // stop as soon as it proves it cannot (the result is then not exact and is not kept).
+    IndexResult res = options.use_bounds && have_best
+                          ? index.evaluate_above(hypotheses[i].wrench_input(), tie_floor(best_score, options.tie_tolerance))
+                          : index.evaluate(hypotheses[i].wrench_input());
+    if (res.proven_below) {
+      ++out.early_exits;
+      continue;
+    }
     ++out.exact_evaluations;
     // min_index_value applies to higher-is-better indices (the paper's s >= threshold).
     const bool ok = res.feasible && (res.better == Better::Lower || !std::isfinite(res.value) ||
@@ -97,9 +105,28 @@ void Planner::reset() {
   previous_objects_.clear();
   previous_hypotheses_.clear();
   failed_grasps_.clear();
+  recent_failures_.clear();
 }
 
-void Planner::note_failed_grasp(const GraspHypothesis& grasp) { failed_grasps_[grasp.object_id].push_back(grasp); }
+void Planner::note_failed_grasp(const GraspHypothesis& grasp) {
+  failed_grasps_[grasp.object_id].push_back(grasp);
+  if (options_.failure_memory > 0) recent_failures_.push_back({grasp.centre.head<2>(), grasp.yaw_rad, 0});
+}
+
+namespace {
+/// Even-odd crossing test against the outer outline (holes do not matter here: a failed
+/// grasp's centre over a ring's hole still belongs to the ring).
+bool outline_contains(const Polygon2d& polygon, const Eigen::Vector2d& p) {
+  bool inside = false;
+  for (std::size_t i = 0, j = polygon.size() - 1; i < polygon.size(); j = i++) {
+    const Eigen::Vector2d& a = polygon[i];
+    const Eigen::Vector2d& b = polygon[j];
+    if ((a.y() > p.y()) != (b.y() > p.y()) && p.x() < a.x() + (p.y() - a.y()) * (b.x() - a.x()) / (b.y() - a.y()))
+      inside = !inside;
+  }
+  return inside;
+}
+}  // namespace
 
 PlanResult Planner::plan(const RgbdFrame& frame, const std::function<bool(const Pose&)>& reachable) {
   const auto t_start = Clock::now();
@@ -178,15 +205,44 @@ PlanResult Planner::plan(const RgbdFrame& frame, const std::function<bool(const 
   r.timings_ms.interference = ms_since(t);
 
   t = Clock::now();
-  for (int object_id : r.ranking.order) {
+  // Retry policy: objects with a recent failure go last, their failed-like grasps last within.
+  for (auto& f : recent_failures_) ++f.age;
+  std::erase_if(recent_failures_, [&](const RecentFailure& f) { return f.age > options_.failure_memory; });
+  auto failed_here = [&](const DetectedObject* obj) {
+    return obj && obj->polygon_m.size() >= 3 &&
+           std::any_of(recent_failures_.begin(), recent_failures_.end(),
+                       [&](const RecentFailure& f) { return outline_contains(obj->polygon_m, f.centre); });
+  };
+  auto like_a_failure = [&](const GraspHypothesis& h) {
+    return std::any_of(recent_failures_.begin(), recent_failures_.end(), [&](const RecentFailure& f) {
+      return (h.centre.head<2>() - f.centre).norm() < options_.failure_radius &&
+             std::abs(std::remainder(h.yaw_rad - f.yaw_rad, M_PI)) < options_.failure_yaw_rad;
+    });
+  };
+  std::vector<int> order;
+  for (int object_id : r.ranking.order)
+    if (!failed_here(r.scene.find(object_id))) order.push_back(object_id);
+  for (int object_id : r.ranking.order)
+    if (failed_here(r.scene.find(object_id))) order.push_back(object_id), r.demoted_objects.push_back(object_id);
+  for (int object_id : order) {
     const DetectedObject* obj = r.scene.find(object_id);
-    std::vector<std::size_t> candidates;
+    const bool demoted = std::find(r.demoted_objects.begin(), r.demoted_objects.end(), object_id) != r.demoted_objects.end();
+    std::vector<std::size_t> fresh, like_failed;
     for (std::size_t i = 0; i < r.hypotheses.size(); ++i)
-      if (r.hypotheses[i].object_id == object_id && !r.hypotheses[i].rejected()) candidates.push_back(i);
-    if (candidates.empty()) continue;
+      if (r.hypotheses[i].object_id == object_id && !r.hypotheses[i].rejected())
+        (demoted && like_a_failure(r.hypotheses[i]) ? like_failed : fresh).push_back(i);
     const Eigen::Vector2d centroid = obj ? Eigen::Vector2d(obj->centroid_m.head<2>()) : Eigen::Vector2d::Zero();
-    const ObjectChoice choice = choose_in_object(r.hypotheses, candidates, *pipeline_.index, options_, centroid, r.index_results);
+    ObjectChoice choice;
+    for (const auto* candidates : {&fresh, &like_failed}) {
+      if (candidates->empty()) continue;
+      const ObjectChoice tier = choose_in_object(r.hypotheses, *candidates, *pipeline_.index, options_, centroid, r.index_results);
+      choice.exact_evaluations += tier.exact_evaluations;
+      choice.early_exits += tier.early_exits;
+      choice.chosen = tier.chosen;
+      if (choice.chosen) break;
+    }
     r.exact_evaluations += choice.exact_evaluations;
+    r.early_exits += choice.early_exits;
     if (choice.chosen) {
       ChosenGrasp c;
       c.grasp = r.hypotheses[*choice.chosen];

@@ -19,7 +19,7 @@ TEST_CASE("loader: a good plugin library is discovered with its metadata") {
   CHECK(p.entry.version == "1.0.0");
   CHECK(contains(p.library_path, "test_plugins.so"));
   CHECK(p.build_info == framework_build_info());
-  REQUIRE(p.entry.schema.size() == 2);
+  REQUIRE(p.entry.schema.size() == 3);
   CHECK(p.entry.schema[0].name == "value");
   CHECK(p.entry.schema[0].unit == "N");
   // One library exports several factories.

@@ -171,3 +171,55 @@ pipeline:
   // The bounds are tight here: hypothesis 0 attains its bound and no other bound beats it.
   CHECK(a.exact_evaluations == 1);
 }
+
+TEST_CASE("planner: an index's early exit skips grasps that cannot tie, choosing the same grasp") {
+  TempDir d;
+  const std::string cfg = d.write("p.yaml", std::string("plugin_paths: [") + TEST_PLUGINS_GOOD + "]\n" + R"(
+pipeline:
+  segmenter: { plugin: test_segmenter }
+  sampler: { plugin: test_sampler, params: { per_object: 20 } }
+  index: { plugin: test_index, params: { value: 10, bound_slack: 100, early_exit: true } }
+)");
+  Host host = load_host(cfg, {});
+  Pipeline pipeline = build_pipeline(host, 1);
+  RgbdFrame f;
+  f.intrinsics = {16, 4, 10, 10, 8, 2};
+  f.depth.assign(64, 1.0f);
+  f.depth[0] = 0.5f;
+  Planner with_bounds(pipeline, GripperDescription{}, PlannerOptions{0.0, true, 1e-9});
+  auto a = with_bounds.plan(f);
+  Planner without(pipeline, GripperDescription{}, PlannerOptions{0.0, false, 1e-9});
+  auto b = without.plan(f);
+  REQUIRE(a.chosen);
+  REQUIRE(b.chosen);
+  CHECK(a.chosen->grasp.index_in_object == b.chosen->grasp.index_in_object);
+  CHECK(a.chosen->index.value == b.chosen->index.value);
+  // The bounds are 100 N loose, so they skip nothing: the first (best-bounded) grasp is exact,
+  // every other one is stopped early and not kept as a result.
+  CHECK(a.exact_evaluations == 1);
+  CHECK(a.early_exits == 19);
+  CHECK(a.index_results.size() == 1);
+  CHECK(b.exact_evaluations == 20);
+  CHECK(b.early_exits == 0);
+}
+
+TEST_CASE("pick loop: after a failed grasp the retry policy tries another object first") {
+  // The first close slips. With the policy the second attempt goes to the next object and the
+  // failed one is picked last; without it the same object (and grasp) is tried again.
+  auto with_policy = run_loop({"devices.gripper.params.fail_first=1", "loop.failure_memory=4"});
+  REQUIRE(with_policy.attempts.size() == 4);
+  CHECK(with_policy.attempts[0].outcome == AttemptOutcome::None);
+  CHECK(with_policy.attempts[1].target_object != with_policy.attempts[0].target_object);
+  CHECK(with_policy.attempts[3].target_object == with_policy.attempts[0].target_object);
+  CHECK(with_policy.summary.cleared);
+  auto without = run_loop({"devices.gripper.params.fail_first=1", "loop.failure_memory=0"});
+  REQUIRE(without.attempts.size() == 4);
+  CHECK(without.attempts[1].target_object == without.attempts[0].target_object);
+  CHECK(without.attempts[1].grasp.grasp.index_in_object == without.attempts[0].grasp.grasp.index_in_object);
+  CHECK(without.summary.cleared);
+  // Memory 1: the failure is forgotten after one plan, so only attempt 2 avoids the object.
+  auto short_memory = run_loop({"devices.gripper.params.fail_first=1", "loop.failure_memory=1"});
+  REQUIRE(short_memory.attempts.size() == 4);
+  CHECK(short_memory.attempts[1].target_object != short_memory.attempts[0].target_object);
+  CHECK(short_memory.attempts[2].target_object == short_memory.attempts[0].target_object);
+}

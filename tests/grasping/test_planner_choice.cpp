@@ -61,8 +61,10 @@ TEST_CASE("bounded robustness choice equals exhaustive evaluation, with and with
     CHECK(chosen[2] == chosen[0]);
     if (chosen[0]) {
       ++objects_with_choice;
-      CHECK(value[1] == value[0]);
-      CHECK(value[2] == value[0]);
+      // With bounds, candidates after the first go through evaluate_above, whose search is
+      // warm-started: the same exact s, equal to rounding (spec accuracy is 1e-6 N).
+      CHECK(value[1] == Approx(value[0]).margin(1e-9));
+      CHECK(value[2] == Approx(value[0]).margin(1e-9));
     }
   }
   INFO("exact evaluations: all " << exact_all << ", bounded " << exact_bounded << ", re-bounded " << exact_rebound);

@@ -105,6 +105,10 @@ class RobustnessIndex : public PluginBase {
   /// Exact value. Throws InputError (naming the field) for NaN, non-normalisable normals,
   /// fewer than two contacts, or all contacts at the centroid.
   IndexResult evaluate(const GraspWrenchInput& grasp);
+  /// Exact value when its score is at least `floor`; otherwise the index may stop as soon as it
+  /// proves score < floor and return `proven_below` (a ranker that only needs to beat `floor`
+  /// uses this). Indices without an early exit return evaluate(grasp).
+  IndexResult evaluate_above(const GraspWrenchInput& grasp, double floor);
   /// Cheap upper bound on evaluate(grasp).score; +inf when the index has none.
   double score_upper_bound(const GraspWrenchInput& grasp);
   /// Index-specific identity, for reports.
@@ -112,6 +116,7 @@ class RobustnessIndex : public PluginBase {
   [[nodiscard]] virtual Better better() const = 0;
  protected:
   virtual IndexResult do_evaluate(const GraspWrenchInput& grasp) = 0;
+  virtual IndexResult do_evaluate_above(const GraspWrenchInput& grasp, double /*floor*/) { return do_evaluate(grasp); }
   virtual double do_score_upper_bound(const GraspWrenchInput& grasp) {
     return std::numeric_limits<double>::infinity();
   }

@@ -3,6 +3,7 @@
 // "FILE:LINE:COL" (1-based) or "--set ARG".
 #include <pilegrasp/loader.hpp>
 #include <pilegrasp/parameters.hpp>
+#include <pilegrasp/planner.hpp>
 #include <pilegrasp/safety.hpp>
 #include <pilegrasp/types.hpp>
 
@@ -32,7 +33,14 @@ struct LoopConfig {
   Eigen::Vector3d bin_position{0.0, 0.0, 0.0};  ///< table frame; zero = ask the cell
   bool has_bin_position = false;
   bool use_change_detection = true;
+  int failure_memory = 4;            ///< plans the retry policy remembers a failed grasp (0 = off)
+  double failure_radius = 0.02;      ///< m, retry policy: "the same place"
+  double failure_yaw_deg = 20.0;     ///< retry policy: "the same direction"
+  bool rebound = true;               ///< planner: bound again just before each exact evaluation
 };
+
+/// The planner's options as the loop section configures them.
+PlannerOptions planner_options(const LoopConfig& loop);
 
 struct AppConfig {
   std::string path;                            ///< the top file

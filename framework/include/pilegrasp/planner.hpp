@@ -51,6 +51,8 @@ struct PlanResult {
   /// The table frame the objects are in (the frame's, or the segmenter's fit); for drawing.
   std::optional<Eigen::Matrix4d> camera_to_table;
   int exact_evaluations = 0; ///< index evaluations (bounds save the others)
+  int early_exits = 0;       ///< evaluations the index stopped once the grasp could not win
+  std::vector<int> demoted_objects;  ///< objects tried last by the retry policy (failed there recently)
   int hypotheses_regenerated = 0;
   int hypotheses_reused = 0;
 };
@@ -64,6 +66,16 @@ struct PlannerOptions {
   /// evaluation (the index may have tightened it from the grasps evaluated since the sort, e.g.
   /// equilibrium_robustness's recent binding normals) and skip the candidate when it cannot win.
   bool rebound = true;
+  /// Retry policy after a failed grasp (nothing lifted), for the next `failure_memory` plans:
+  /// an object whose outline contains a failed grasp's centre is tried after every other
+  /// object, and within it the grasps within `failure_radius` of a failed centre and
+  /// `failure_yaw_rad` of its yaw are chosen only when none of its other grasps is feasible.
+  /// 0 plans as if nothing had failed (only the exact same grasp on an unchanged object is
+  /// excluded). A failed pinch usually leaves the object where it was, so the same best grasp
+  /// would otherwise be tried again and again.
+  int failure_memory = 0;
+  double failure_radius = 0.02;
+  double failure_yaw_rad = 20.0 * 3.14159265358979323846 / 180.0;
 };
 
 /// The choice within one object's candidates (positions in `hypotheses`, unrejected), written
@@ -73,10 +85,13 @@ struct PlannerOptions {
 /// (then the lowest position) is chosen. With use_bounds, candidates are evaluated in
 /// decreasing bound order and a candidate is skipped once its bound is below the tie window of
 /// the best feasible score so far (it can neither win nor tie); with use_bounds false every
-/// candidate is evaluated. Exact results are stored in `results`.
+/// candidate is evaluated. Once a best exists, candidates go through evaluate_above with the
+/// tie window's floor, so an index may stop early on a candidate that cannot tie. Exact results
+/// are stored in `results`.
 struct ObjectChoice {
   std::optional<std::size_t> chosen;
   int exact_evaluations = 0;
+  int early_exits = 0;  ///< evaluate_above stopped: the candidate provably could not tie the best
   int bounds_asked = 0;
 };
 ObjectChoice choose_in_object(const std::vector<GraspHypothesis>& hypotheses, const std::vector<std::size_t>& candidates,
@@ -101,7 +116,8 @@ class Planner {
   /// Forget the previous frame (e.g. a new pile).
   void reset();
   /// A grasp that failed without changing its object: it is not chosen again while the
-  /// change detector keeps that object unchanged (otherwise the same best grasp repeats).
+  /// change detector keeps that object unchanged (otherwise the same best grasp repeats), and
+  /// the retry policy (PlannerOptions::failure_memory) applies to it.
   void note_failed_grasp(const GraspHypothesis& grasp);
 
  private:
@@ -112,6 +128,12 @@ class Planner {
   std::vector<DetectedObject> previous_objects_;
   std::map<int, std::vector<GraspHypothesis>> previous_hypotheses_;  ///< by object id, unfiltered
   std::map<int, std::vector<GraspHypothesis>> failed_grasps_;        ///< by object id, while unchanged
+  struct RecentFailure {
+    Eigen::Vector2d centre;
+    double yaw_rad = 0.0;
+    int age = 0;  ///< plans since the failure
+  };
+  std::vector<RecentFailure> recent_failures_;  ///< for the retry policy (PlannerOptions::failure_memory)
 };
 
 }  // namespace pilegrasp

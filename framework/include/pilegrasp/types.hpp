@@ -145,6 +145,9 @@ struct IndexResult {
   std::string unit;      ///< "N", or "1" when dimensionless
   Better better = Better::Higher;
   std::string case_name; ///< "inside" | "outside" | "degenerate" | "" (not applicable)
+  /// Set only by RobustnessIndex::evaluate_above: the index proved score < floor and stopped;
+  /// `score` is then an upper bound below floor, and value/case are not exact.
+  bool proven_below = false;
 };
 
 struct ScoredGrasp {

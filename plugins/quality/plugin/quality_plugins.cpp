@@ -97,7 +97,33 @@ class EquilibriumRobustness final : public RobustnessIndex {
   void do_configure(const Parameters& p) override { cfg_.read(p, true, true); }
   IndexResult do_evaluate(const GraspWrenchInput& grasp) override {
     const auto g = cfg_.geometry(grasp);
-    const auto r = quality::equilibrium_robustness(g, cfg_.method);
+    return to_result(g, quality::equilibrium_robustness(g, cfg_.method));
+  }
+  IndexResult do_evaluate_above(const GraspWrenchInput& grasp, double floor) override {
+    if (cfg_.method != Method::Fast) return do_evaluate(grasp);
+    // Warm start from the recent binding normals, stop once s < floor is proven (s is the score).
+    const auto g = cfg_.geometry(grasp);
+    std::vector<quality::Vec6> warm = recent_.list();
+    for (auto& n : warm) n = quality::direction_from_box_frame(g, n);
+    const auto r = quality::equilibrium_robustness_warm(g, warm, floor);
+    if (r.proven_below) {
+      IndexResult out;
+      out.score = r.s;
+      out.unit = "N";
+      out.proven_below = true;
+      return out;
+    }
+    return to_result(g, r);
+  }
+  double do_score_upper_bound(const GraspWrenchInput& grasp) override {
+    // Recent binding normals are kept in the box frame and mapped into this grasp's.
+    const auto g = cfg_.geometry(grasp);
+    std::vector<quality::Vec6> dirs = recent_.list();
+    for (auto& n : dirs) n = quality::direction_from_box_frame(g, n);
+    return quality::robustness_upper_bound(g, dirs);
+  }
+ private:
+  IndexResult to_result(const quality::GraspGeometry& g, const quality::RobustnessResult& r) {
     if (r.case_name == "inside") recent_.add(quality::direction_in_box_frame(g, r.binding_normal));
     IndexResult out;
     out.value = r.s;
@@ -108,14 +134,6 @@ class EquilibriumRobustness final : public RobustnessIndex {
     out.feasible = r.case_name == "inside";
     return out;
   }
-  double do_score_upper_bound(const GraspWrenchInput& grasp) override {
-    // Recent binding normals are kept in the box frame and mapped into this grasp's.
-    const auto g = cfg_.geometry(grasp);
-    std::vector<quality::Vec6> dirs = recent_.list();
-    for (auto& n : dirs) n = quality::direction_from_box_frame(g, n);
-    return quality::robustness_upper_bound(g, dirs);
-  }
- private:
   CommonConfig cfg_;
   RecentNormals recent_;
 };

@@ -108,16 +108,23 @@ class ScriptedArm final : public Arm {
 
 class ScriptedGripper final : public Gripper {
  public:
-  static ParamSchema schema() { return {ParamBuilder("grasps_hold").boolean(true).doc("closing on an object lifts it")}; }
+  static ParamSchema schema() {
+    return {ParamBuilder("grasps_hold").boolean(true).doc("closing on an object lifts it"),
+            ParamBuilder("fail_first").integer(0).range(0, 1000).unit("1").doc("the first N closes lift nothing")};
+  }
  protected:
-  void do_configure(const Parameters& p) override { hold_ = p.get_bool("grasps_hold"); }
+  void do_configure(const Parameters& p) override {
+    hold_ = p.get_bool("grasps_hold");
+    fail_first_ = static_cast<int>(p.get_int("fail_first"));
+  }
   Status do_activate() override { return Status::success(); }
   Status do_move(double width, double, double) override {
     ScriptedCell& c = cell_of(*this);
     if (width <= 1e-6) {  // close
       c.lifted_.clear();
       const int k = test_world::object_at_x(c.tool_.x());
-      if (hold_ && c.present_.count(k)) c.lifted_.insert(k);
+      const bool slips = closes_++ < fail_first_;
+      if (hold_ && !slips && c.present_.count(k)) c.lifted_.insert(k);
     } else if (!c.lifted_.empty() && c.tool_.y() > 0.4) {  // open above the bin
       for (int k : c.lifted_) c.present_.erase(k);
     }
@@ -125,6 +132,7 @@ class ScriptedGripper final : public Gripper {
   }
   Result<GripperStatus> do_status() override { return GripperStatus{true, false, !cell_of(*this).lifted_.empty(), 0, 0, ""}; }
   bool hold_ = true;
+  int fail_first_ = 0, closes_ = 0;
 };
 
 class DecodingSegmenter final : public Segmenter {
@@ -197,21 +205,32 @@ class ConstantIndex final : public RobustnessIndex {
  public:
   static ParamSchema schema() {
     return {ParamBuilder("value").number(10).range(-1e6, 1e6).unit("N").doc("value of every grasp"),
-            ParamBuilder("bound_slack").number(1.0).range(0, 1e6).unit("N").doc("upper bound minus value")};
+            ParamBuilder("bound_slack").number(1.0).range(0, 1e6).unit("N").doc("upper bound minus value"),
+            ParamBuilder("early_exit").boolean(false).doc("evaluate_above stops on grasps below the floor")};
   }
   std::string unit() const override { return "N"; }
   Better better() const override { return Better::Higher; }
  protected:
-  void do_configure(const Parameters& p) override { value_ = p.get_double("value"); slack_ = p.get_double("bound_slack"); }
+  void do_configure(const Parameters& p) override {
+    value_ = p.get_double("value");
+    slack_ = p.get_double("bound_slack");
+    early_exit_ = p.get_bool("early_exit");
+  }
   IndexResult do_evaluate(const GraspWrenchInput& g) override {
     // Prefers grasps whose contacts are nearer the centroid's y, so the choice is testable.
     const double v = value_ - std::abs(g.contacts[0].position.y() - g.centroid.y());
     return IndexResult{v, true, v, "N", Better::Higher, v >= 0 ? "inside" : "outside"};
   }
+  IndexResult do_evaluate_above(const GraspWrenchInput& g, double floor) override {
+    IndexResult r = do_evaluate(g);
+    if (early_exit_ && r.score < floor) r = IndexResult{kNaN, false, r.score, "N", Better::Higher, "", true};
+    return r;
+  }
   double do_score_upper_bound(const GraspWrenchInput& g) override {
     return value_ - std::abs(g.contacts[0].position.y() - g.centroid.y()) + slack_;
   }
   double value_ = 10, slack_ = 1;
+  bool early_exit_ = false;
 };
 
 class ThrowingIndex final : public RobustnessIndex {
