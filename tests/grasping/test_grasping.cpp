@@ -671,3 +671,91 @@ TEST_CASE("the optimised interference ranking equals the straightforward one on 
       CHECK(a.global_scores[i] == Approx(b.global_scores[i]).margin(1e-11));
   }
 }
+
+namespace {
+
+/// Scores of `object_id`'s sampled in-stroke hypotheses through both rankers (which must agree).
+std::vector<GraspHypothesis> scored(const Scene& scene, int object_id) {
+  std::vector<GraspHypothesis> h;
+  for (const auto& o : scene.objects)
+    if (o.id == object_id) h = g::sample_parallel_lines(o, {});
+  auto slow = h;
+  g::rank_by_interference(scene, h);
+  g::detail::rank_by_interference_reference(scene, slow);
+  for (std::size_t i = 0; i < h.size(); ++i) {
+    INFO("hypothesis " << i);
+    if (std::isnan(h[i].interference_score)) {
+      CHECK(std::isnan(slow[i].interference_score));
+      continue;
+    }
+    // Two libraries, the same minimum over the same segments: rounding only (see above).
+    CHECK(std::abs(h[i].interference_score - slow[i].interference_score) <= 1e-12);
+  }
+  return h;
+}
+
+}  // namespace
+
+TEST_CASE("a pad overlapping two objects scores minus the larger penetration") {
+  // Object 1 is grasped; pad 2 of its grasps along x spans x in [0.045, 0.055]. Object 2
+  // touches object 1 (first in neighbour-gap order) and enters pad 2 by 1 mm; object 3 is
+  // 8 mm from object 1 and enters it by 7 mm (pad corners 7 mm inside object 3). The score is
+  // the minimum signed distance over all other objects: -7 mm, not the first overlap's -1 mm.
+  const DetectedObject grasped = object(1, box(0, 0, 0.04, 0.04), 0.05);
+  const DetectedObject shallow = object(2, box(0.04, -0.1, 0.046, 0.2), 0.05);
+  const DetectedObject deep = object(3, box(0.048, -0.1, 0.2, 0.2), 0.05);
+  Scene both, only_shallow, only_deep;
+  both.objects = {grasped, shallow, deep};
+  only_shallow.objects = {grasped, shallow};
+  only_deep.objects = {grasped, deep};
+  const auto h = scored(both, 1), hs = scored(only_shallow, 1), hd = scored(only_deep, 1);
+  REQUIRE(h.size() == hs.size());
+  REQUIRE(h.size() == hd.size());
+  int along_x = 0;
+  for (std::size_t i = 0; i < h.size(); ++i) {
+    if (std::isnan(h[i].interference_score)) continue;
+    CHECK(h[i].interference_score == Approx(std::min(hs[i].interference_score, hd[i].interference_score)).margin(kTol));
+    if (near_angle(h[i].yaw_rad, 0)) {
+      ++along_x;
+      CHECK(hs[i].interference_score == Approx(-0.001).margin(kTol));
+      CHECK(h[i].interference_score == Approx(-0.007).margin(kTol));
+    }
+  }
+  CHECK(along_x > 0);
+}
+
+TEST_CASE("penetration depth into a repaired self-crossing contour (GEOSClipByRect fails on it) is computed") {
+  // A self-crossing contour repaired by GEOSMakeValid into a multipolygon whose pieces meet
+  // the pad's corner: GEOS 3.11's GEOSClipByRect builds a 3-point ring there and fails. The
+  // gripper is scaled so every coordinate is a binary fraction (the failure needs the exact
+  // coincidence): pad 2 of the hand-made grasp is the box [1.25, 1.75] x [0, 1]. Object 2
+  // (the self-crossing one) is the second object the pad overlaps, after the shallow object 3.
+  Scene scene;
+  scene.gripper.max_stroke = 2.0;
+  scene.gripper.finger_thickness = 0.5;
+  scene.gripper.approach_clearance = 0.25;
+  scene.gripper.finger_width = 1.0;
+  scene.objects.push_back(object(1, box(0, 0, 1, 1), 1.0));
+  const auto unit = [](double u, double v) { return Eigen::Vector2d(1.25 + 0.5 * u, v); };
+  scene.objects.push_back(
+      object(2, {unit(1, 0), unit(0.75, 0.5), unit(1.5, 1), unit(0, 0), unit(1.5, 0.5), unit(1.5, 1.5)}, 1.0));
+  scene.objects.push_back(object(3, box(1.0, 0.875, 1.25 + 1.0 / 64, 3.0), 1.0));
+  GraspHypothesis grasp;
+  grasp.object_id = 1;
+  grasp.yaw_rad = 0.0;
+  grasp.width_m = 1.0;
+  grasp.approach_height_m = 0.5;
+  grasp.contacts[0].position = Eigen::Vector3d(0, 0.5, 0.5);
+  grasp.contacts[0].normal = Eigen::Vector3d(-1, 0, 0);
+  grasp.contacts[1].position = Eigen::Vector3d(1, 0.5, 0.5);
+  grasp.contacts[1].normal = Eigen::Vector3d(1, 0, 0);
+  grasp.centre = Eigen::Vector3d(0.5, 0.5, 0.5);
+  std::vector<GraspHypothesis> fast{grasp}, slow{grasp};
+  REQUIRE_NOTHROW(g::detail::rank_by_interference_reference(scene, slow));
+  REQUIRE_NOTHROW(g::rank_by_interference(scene, fast));
+  // Object 3 enters the pad by 1/64 m; object 2's pieces reach deeper (its vertex (1.625, 0.5)
+  // lies 0.125 m inside the pad's near side, its vertex... at most half the pad's 0.5 m).
+  CHECK(slow[0].interference_score < -1.0 / 64);
+  CHECK(slow[0].interference_score >= -0.25);
+  CHECK(std::abs(fast[0].interference_score - slow[0].interference_score) <= 1e-12);
+}

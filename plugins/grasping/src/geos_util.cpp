@@ -169,6 +169,8 @@ ObjectShape make_object_shape(const Geos& geos, const DetectedObject& object) {
     if (n < 2) continue;
     xy.resize(2 * static_cast<std::size_t>(n));
     if (!GEOSCoordSeq_copyToBuffer_r(h, seq, xy.data(), 0, 0)) geos.fail("GEOSCoordSeq_copyToBuffer");
+    auto& ring_vertices = shape.rings.emplace_back();
+    for (unsigned int i = 0; i < n; ++i) ring_vertices.emplace_back(xy[2 * i], xy[2 * i + 1]);
     for (unsigned int first = 0; first + 1 < n; first += kChunkSegments) {
       const unsigned int last = std::min(n - 1, first + kChunkSegments);  // shares a vertex with the next chunk
       BoundaryChunk chunk;
@@ -295,8 +297,19 @@ double PadDistance::signed_distance(const GEOSGeometry* pad, const std::array<Ei
     box.xmax = std::max(box.xmax, p.x()); box.ymax = std::max(box.ymax, p.y());
   }
   const Rotated& obj = rotated(row, yaw);
-  GeometryPtr overlap = geos_.own(GEOSClipByRect_r(h, obj.polygon.get(), box.xmin, box.ymin, box.xmax, box.ymax),
-                                  "GEOSClipByRect");
+  // GEOSClipByRect (3.11) fails on some valid multipolygons (GEOSMakeValid's repair of a
+  // self-crossing contour) whose pieces meet the rectangle's corner: it builds a ring of 3
+  // points and throws. The general overlay gives the same overlap region, slower.
+  GEOSGeometry* clipped = GEOSClipByRect_r(h, obj.polygon.get(), box.xmin, box.ymin, box.xmax, box.ymax);
+  if (!clipped) {
+    GeometryPtr local_pad = pad_geometry(geos_, local);
+    clipped = GEOSIntersection_r(h, obj.polygon.get(), local_pad.get());
+    if (!clipped) {
+      const std::string what = "GEOSIntersection (after GEOSClipByRect) of a pad and object " + std::to_string(shapes_.shapes[row].id);
+      geos_.fail(what.c_str());
+    }
+  }
+  GeometryPtr overlap = geos_.own(clipped, "GEOSClipByRect");
   GeometryPtr vertices = geos_.own(GEOSGeom_extractUniquePoints_r(h, overlap.get()), "GEOSGeom_extractUniquePoints");
   double depth = 0.0;
   // Overlap vertices inside the pad lie on the object's boundary: their depth is the distance

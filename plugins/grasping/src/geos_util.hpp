@@ -104,6 +104,7 @@ struct ObjectShape {
   PreparedPtr prepared_boundary;
   Bounds bounds;
   std::vector<BoundaryChunk> chunks;  ///< the boundary's rings cut into short runs
+  std::vector<std::vector<Eigen::Vector2d>> rings;  ///< the boundary's rings, closed (first vertex repeated)
 };
 
 ObjectShape make_object_shape(const Geos& geos, const DetectedObject& object);
