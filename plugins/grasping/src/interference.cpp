@@ -82,10 +82,15 @@ struct GraspFrame {
   std::vector<std::vector<detail::Bounds>> chunks;    ///< [object][chunk]
   std::vector<std::vector<detail::Bounds>> segments;  ///< [object][segment], ObjectSegments order
   std::vector<std::vector<Eigen::Vector2d>> starts;   ///< [object][segment]: its first vertex, grasp frame
+  std::vector<std::vector<detail::Bounds>> groups;    ///< [object][group]: envelope of kGroupChunks consecutive chunks
   [[nodiscard]] Eigen::Vector2d local(const Eigen::Vector2d& p) const {
     return {p.x() * c + p.y() * s, -p.x() * s + p.y() * c};
   }
 };
+
+/// Chunks per group: a second envelope level, so that the search skips far runs of an object's
+/// boundary with one gap instead of one per chunk.
+constexpr std::size_t kGroupChunks = 4;
 
 GraspFrame make_grasp_frame(const detail::SceneShapes& shapes, double yaw) {
   GraspFrame f;
@@ -119,6 +124,15 @@ GraspFrame make_grasp_frame(const detail::SceneShapes& shapes, double yaw) {
       all = {std::min(all.xmin, cb.xmin), std::min(all.ymin, cb.ymin), std::max(all.xmax, cb.xmax), std::max(all.ymax, cb.ymax)};
     }
     f.objects.push_back(all);
+    auto& groups = f.groups.emplace_back();
+    for (std::size_t c = 0; c < chunk_bounds.size(); c += kGroupChunks) {
+      detail::Bounds gb{INFINITY, INFINITY, -INFINITY, -INFINITY};
+      for (std::size_t e = c; e < std::min(chunk_bounds.size(), c + kGroupChunks); ++e) {
+        const detail::Bounds& cb = chunk_bounds[e];
+        gb = {std::min(gb.xmin, cb.xmin), std::min(gb.ymin, cb.ymin), std::max(gb.xmax, cb.xmax), std::max(gb.ymax, cb.ymax)};
+      }
+      groups.push_back(gb);
+    }
   }
   return f;
 }
@@ -441,12 +455,17 @@ ObjectRanking rank(const Scene& scene, std::vector<GraspHypothesis>& hypotheses,
         const std::size_t j = o.index;
         const auto& chunk_bounds = frame->chunks[j];
         const auto& segment_bounds = frame->segments[j];
+        const auto& group_bounds = frame->groups[j];
         const ObjectSegments& object = segments[j];
-        for (std::size_t c = 0; c < chunk_bounds.size(); ++c) {
-          if (pad_best.pruned(gap2(query.local, chunk_bounds[c]))) continue;
-          for (std::size_t k = object.first[c]; k < object.first[c + 1]; ++k) {
-            const double d2 = gap2(query.local, segment_bounds[k]);
-            if (!pad_best.pruned(d2) && !(j == seed_object && k == seed_segment)) near_segments.push_back({d2, j, k});
+        for (std::size_t group = 0; group < group_bounds.size(); ++group) {
+          if (pad_best.pruned(gap2(query.local, group_bounds[group]))) continue;
+          const std::size_t c_end = std::min(chunk_bounds.size(), (group + 1) * kGroupChunks);
+          for (std::size_t c = group * kGroupChunks; c < c_end; ++c) {
+            if (pad_best.pruned(gap2(query.local, chunk_bounds[c]))) continue;
+            for (std::size_t k = object.first[c]; k < object.first[c + 1]; ++k) {
+              const double d2 = gap2(query.local, segment_bounds[k]);
+              if (!pad_best.pruned(d2) && !(j == seed_object && k == seed_segment)) near_segments.push_back({d2, j, k});
+            }
           }
         }
       }

@@ -79,6 +79,9 @@ std::vector<GraspHypothesis> sample_parallel_lines(const DetectedObject& object,
   for (const auto& h : object.holes_m) add_ring(h, true);
 
   std::vector<GraspHypothesis> out;
+  std::size_t ring_vertices = 0;
+  for (const Ring& r : rings) ring_vertices += r.size;
+  out.reserve(std::min<std::size_t>(4 * ring_vertices, 4096));  // ~4 per vertex on the bench pile
   const double step = options.angle_step_deg * std::numbers::pi / 180.0;
   const int n_angles = static_cast<int>(std::ceil(std::numbers::pi / step - 1e-9));
   std::vector<std::vector<Hit>> lines;
@@ -96,7 +99,10 @@ std::vector<GraspHypothesis> sample_parallel_lines(const DetectedObject& object,
       }
     const long k_lo = static_cast<long>(std::floor((s_min - s0) / options.line_spacing));
     const long k_hi = static_cast<long>(std::ceil((s_max - s0) / options.line_spacing));
-    lines.assign(static_cast<std::size_t>(k_hi - k_lo + 1), {});
+    // Cleared, not reassigned: the hit vectors keep their capacity from one angle to the next.
+    const std::size_t n_lines = static_cast<std::size_t>(k_hi - k_lo + 1);
+    if (lines.size() < n_lines) lines.resize(n_lines);
+    for (auto& hits : lines) hits.clear();
     const double reach = 0.01 + options.line_spacing;  // line segment extends beyond the contour
 
     for (const Ring& r : rings) {
