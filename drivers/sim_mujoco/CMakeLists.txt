@@ -33,6 +33,9 @@ if(PILEGRASP_BUILD_BENCHMARKS)
   if(benchmark_FOUND)
     add_executable(bench_sim bench/bench_sim.cpp)
     target_link_libraries(bench_sim PRIVATE pilegrasp_sim benchmark::benchmark)
+    # BM_PlanRenderedPile loads the shipped configs and the plugins of this build.
+    target_compile_definitions(bench_sim PRIVATE PILEGRASP_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                                                 PILEGRASP_PLUGIN_BUILD_DIR="${PILEGRASP_PLUGIN_BUILD_DIR}")
     pilegrasp_target_defaults(bench_sim)
     set_target_properties(bench_sim PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
   endif()

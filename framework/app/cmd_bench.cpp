@@ -71,6 +71,8 @@ json pile_record(const std::string& variant, int k, std::uint64_t seed, const Ru
                       {"index_value", number_or_null(a.grasp.index.value)},
                       {"width", a.grasp.grasp.width_m},
                       {"fallback_segmentation", a.fallback_segmentation},
+                      {"descent_stop_above_m", number_or_null(a.descent_stop_above_m)},
+                      {"closed_width_m", number_or_null(a.closed_width_m)},
                       {"message", a.message}});
   }
   int left = std::max(0, s.objects - s.removed);

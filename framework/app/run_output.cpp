@@ -40,6 +40,8 @@ json attempt_json(const AttemptRecord& a, const RgbdFrame* frame) {
           {"hypotheses_regenerated", a.hypotheses_regenerated},
           {"hypotheses_reused", a.hypotheses_reused},
           {"fallback_segmentation", a.fallback_segmentation},
+          {"descent_stop_above_m", number_or_null(a.descent_stop_above_m)},
+          {"closed_width_m", number_or_null(a.closed_width_m)},
           {"message", a.message}};
 }
 

@@ -61,7 +61,10 @@ Status PickLoop::execute(const ChosenGrasp& chosen, AttemptRecord& record) {
   // The descent is slow enough for a force-guarded stop (the cell or the robot program stops it
   // on first contact; a hard press is a protective stop): at most 0.1 m/s, 2 mm per 20 ms.
   if (auto s = arm.move_to(in_base(grasp), std::min(0.1, v * 0.5), a); !s) return s;
+  if (auto st = arm.state(); st)
+    record.descent_stop_above_m = (table_to_base.inverse() * st->tool_pose.isometry()).translation().z() - grasp.position.z();
   if (auto s = gripper.move(0.0, grip_speed, gripper_.max_grip_force); !s) return s;
+  if (auto st = gripper.status(); st) record.closed_width_m = st->width_m;
   if (auto s = arm.move_to(in_base(at_height(grasp, loop_.lift_height)), v * 0.5, a); !s) return s;
 
   // What the grasp holds is judged after the lift: ground truth in simulation, the gripper's

@@ -1,6 +1,8 @@
-// bench_sim: simulated camera frame, pile reset, and a scripted pick cycle (the physics cost
-// of one attempt of the pick loop: approach, descend, close, lift, bin, open).
+// bench_sim: simulated camera frame, pile reset, a scripted pick cycle (the physics cost
+// of one attempt of the pick loop: approach, descend, close, lift, bin, open), and the whole
+// one-frame plan of the main job on a rendered pile (issue 5's latency, per stage).
 #include <benchmark/benchmark.h>
+#include <pilegrasp/host.hpp>
 #include <pilegrasp/sim/sim_devices.hpp>
 
 #include <algorithm>
@@ -117,5 +119,53 @@ void BM_ScriptedPick(benchmark::State& state) {
 BENCHMARK(BM_ScriptedPick)->Arg(40)->Arg(200)->Unit(benchmark::kMillisecond)->Iterations(12);
 
 }  // namespace
+
+/// Planner::plan on one rendered 11-object pile (the simulated Kinect's noisy frame), with the
+/// plugins and parameters of a shipped config: the first plan of a pile, where every object is
+/// new (a fresh Planner each iteration, so nothing is reused). Stage times are the planner's own
+/// (steady clock), averaged over the iterations; the cell's inverse kinematics is the
+/// reachability check, as in the pick loop. Arg: 0 = configs/sim_paper.yaml (the main job),
+/// 1 = configs/plan_paper.yaml (the paper's colour watershed).
+void BM_PlanRenderedPile(benchmark::State& state) {
+  const std::string config = std::string(PILEGRASP_SOURCE_DIR) + (state.range(0) == 0 ? "/configs/sim_paper.yaml" : "/configs/plan_paper.yaml");
+  const std::string cell_config = std::string(PILEGRASP_SOURCE_DIR) + "/configs/sim_paper.yaml";
+  Host cell_host = load_host(cell_config, {}, {PILEGRASP_PLUGIN_BUILD_DIR});
+  Devices devices = build_devices(cell_host, 7);
+  auto frame = devices.camera->grab(std::chrono::milliseconds(5000));
+  if (!frame) {
+    state.SkipWithError("no frame from the simulated camera");
+    return;
+  }
+  Host host = load_host(config, {}, {PILEGRASP_PLUGIN_BUILD_DIR});
+  Pipeline pipeline = build_pipeline(host, 7);
+  const auto reachable = [&](const Pose& p) { return devices.cell->reachable(p); };
+  StageTimings sum;
+  int hypotheses = 0, exact = 0, early = 0;
+  for (auto _ : state) {
+    Planner planner(pipeline, *host.config.gripper, planner_options(host.config.loop));
+    const PlanResult r = planner.plan(frame.value(), reachable);
+    sum.segment += r.timings_ms.segment;
+    sum.sample += r.timings_ms.sample;
+    sum.filter += r.timings_ms.filter;
+    sum.interference += r.timings_ms.interference;
+    sum.robustness += r.timings_ms.robustness;
+    sum.total += r.timings_ms.total;
+    hypotheses = static_cast<int>(r.hypotheses.size());
+    exact = r.exact_evaluations;
+    early = r.early_exits;
+    benchmark::DoNotOptimize(r.chosen.has_value());
+  }
+  auto avg = [&](double v) { return benchmark::Counter(v, benchmark::Counter::kAvgIterations); };
+  state.counters["segment_ms"] = avg(sum.segment);
+  state.counters["sample_ms"] = avg(sum.sample);
+  state.counters["filter_ms"] = avg(sum.filter);
+  state.counters["interference_ms"] = avg(sum.interference);
+  state.counters["robustness_ms"] = avg(sum.robustness);
+  state.counters["total_ms"] = avg(sum.total);
+  state.counters["hypotheses"] = hypotheses;
+  state.counters["exact"] = exact;
+  state.counters["early_exits"] = early;
+}
+BENCHMARK(BM_PlanRenderedPile)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->Repetitions(5)->ReportAggregatesOnly(true);
 
 BENCHMARK_MAIN();

@@ -43,6 +43,11 @@ struct AttemptRecord {
   int hypotheses_reused = 0;
   /// Planned with `pipeline.fallback_segmenter`: the main segmentation left no feasible grasp.
   bool fallback_segmentation = false;
+  /// Diagnostics of the execution: how far above the planned grasp height the force-guarded
+  /// descent stopped (a pad met something on the way down), and the gripper's width once
+  /// closed (about 0: it closed on nothing). NaN when the devices do not report them.
+  double descent_stop_above_m = kNaN;
+  double closed_width_m = kNaN;
 };
 
 struct RunSummary {

@@ -107,6 +107,8 @@ class EquilibriumRobustness final : public RobustnessIndex {
     for (auto& n : warm) n = quality::direction_from_box_frame(g, n);
     const auto r = quality::equilibrium_robustness_warm(g, warm, floor);
     if (r.proven_below) {
+      // The direction that proved it is a valid bound direction for the neighbours too.
+      recent_.add(quality::direction_in_box_frame(g, r.binding_normal));
       IndexResult out;
       out.score = r.s;
       out.unit = "N";
