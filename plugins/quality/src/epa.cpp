@@ -21,7 +21,7 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
-#include <queue>
+#include <functional>
 #include <vector>
 
 namespace pilegrasp::quality::detail {
@@ -145,37 +145,46 @@ inline bool hyperplane(const std::array<const Vec6*, 6>& p, double min_edge_volu
   return true;
 }
 
+// Scratch state of run(), reused between calls on one thread.
+struct RidgeSlot {
+  std::uint64_t key;
+  std::uint32_t stamp;
+  int facet, slot, count;
+};
+using Entry = std::pair<double, int>;
+struct Workspace {
+  std::vector<Vec6> pts, face;
+  std::vector<Facet> facets;
+  std::vector<int> stack, visible, created;
+  std::vector<Entry> heap;
+  std::vector<RidgeSlot> table = std::vector<RidgeSlot>(4096, RidgeSlot{0, 0, 0, 0, 0});
+  // One stamp counter for the whole thread: facets start at stamp 0 and the ridge table never
+  // needs clearing (a slot with an old stamp is empty).
+  std::uint32_t stamp = 0;
+};
+// Not inlined on purpose: with the thread_local visible, GCC rematerialises its address (a
+// __tls_get_addr call in a shared library) at every use inside run()'s loops instead of keeping it.
+[[gnu::noinline]] Workspace& workspace() {
+  thread_local Workspace w;
+  return w;
+}
+
 template <class Oracle, class BoxSupport>
 EpaResult run(const Oracle& support, const BoxSupport& box_support, const std::vector<Vec6>& seeds, double scale,
-              double stop_below, int max_points) {
+              double stop_below, int max_points, HalfSpaces* inner) {
   EpaResult out;
-  thread_local std::vector<Vec6> tl_pts;
-  thread_local std::vector<Facet> tl_facets;
-  thread_local std::vector<int> tl_stack, tl_visible, tl_created;
-  // Plain references: every thread_local access in a shared library is a __tls_get_addr call.
-  std::vector<Vec6>& pts = tl_pts;
-  std::vector<Facet>& facets = tl_facets;
-  std::vector<int>& stack = tl_stack;
-  std::vector<int>& visible = tl_visible;
-  std::vector<int>& created = tl_created;
-  struct RidgeSlot {
-    std::uint64_t key;
-    std::uint32_t stamp;
-    int facet, slot, count;
-  };
-  thread_local std::vector<RidgeSlot> tl_table(4096, RidgeSlot{0, 0, 0, 0, 0});
-  std::vector<RidgeSlot>& table = tl_table;
-  // One stamp counter for the whole thread: facets start at stamp 0 and the ridge table never needs
-  // clearing (a slot with an old stamp is empty).
-  thread_local std::uint32_t tl_stamp = 0;
-  std::uint32_t stamp = tl_stamp;
-  struct SaveStamp {
-    std::uint32_t& from;
-    std::uint32_t& to;
-    ~SaveStamp() { to = from; }
-  } save_stamp{stamp, tl_stamp};
+  Workspace* const ws = &workspace();
+  std::vector<Vec6>& pts = ws->pts;
+  std::vector<Facet>& facets = ws->facets;
+  std::vector<int>& stack = ws->stack;
+  std::vector<int>& visible = ws->visible;
+  std::vector<int>& created = ws->created;
+  std::vector<RidgeSlot>& table = ws->table;
+  std::vector<Entry>& heap = ws->heap;
+  std::uint32_t& stamp = ws->stamp;
   pts.clear();
   facets.clear();
+  heap.clear();
   std::array<bool, 625> seen{};
   const double tol = 1e-10 * scale;              // coplanarity / convergence (spec §10 scale: 1e-9 N margins)
   const double independent = 1e-7 * scale;       // Gram-Schmidt residual for the starting simplex
@@ -245,8 +254,15 @@ EpaResult run(const Oracle& support, const BoxSupport& box_support, const std::v
   for (const Vec6& q : pts) interior += q;
   interior /= 7.0;
 
-  using Entry = std::pair<double, int>;
-  std::priority_queue<Entry, std::vector<Entry>, std::greater<>> heap;
+  // Min-heap of (margin, facet) in ws->heap.
+  auto push = [&](double margin, int facet) {
+    heap.emplace_back(margin, facet);
+    std::push_heap(heap.begin(), heap.end(), std::greater<>());
+  };
+  auto pop = [&] {
+    std::pop_heap(heap.begin(), heap.end(), std::greater<>());
+    heap.pop_back();
+  };
   // Orientation, offset and margin of a facet whose unit normal is already in f.n.
   auto orient = [&](Facet& f, double b) {
     if (f.n.dot(interior) > b) {
@@ -300,13 +316,13 @@ EpaResult run(const Oracle& support, const BoxSupport& box_support, const std::v
     }
     if (!finish_facet(f)) return out;
     facets.push_back(f);
-    heap.emplace(f.margin, omit);
+    push(f.margin, omit);
   }
 
   while (true) {
-    while (!heap.empty() && !facets[static_cast<std::size_t>(heap.top().second)].alive) heap.pop();
+    while (!heap.empty() && !facets[static_cast<std::size_t>(heap.front().second)].alive) pop();
     if (heap.empty()) return out;
-    const int j = heap.top().second;
+    const int j = heap.front().second;
     const Vec6 nj = facets[static_cast<std::size_t>(j)].n;
     const double bj = facets[static_cast<std::size_t>(j)].b;
     const double lower = facets[static_cast<std::size_t>(j)].margin;
@@ -323,8 +339,7 @@ EpaResult run(const Oracle& support, const BoxSupport& box_support, const std::v
     if (h - bj <= tol) {
       // Polish: the plane through P's points on this supporting face (a facet of P when the search
       // converged on one) gives the facet normal to rounding, independent of the tolerance above.
-      thread_local std::vector<Vec6> tl_face;
-      std::vector<Vec6>& face = tl_face;
+      std::vector<Vec6>& face = ws->face;
       support.face(nj, 1e3 * tol, face);
       if (face.size() >= 6) {
         Vec6 mean = Vec6::Zero();
@@ -347,6 +362,12 @@ EpaResult run(const Oracle& support, const BoxSupport& box_support, const std::v
       out.value = upper;
       out.lower = lower;
       out.normal = best_n;
+      if (inner && upper < 0) {  // only an outside caller needs Q
+        inner->normals.clear();
+        inner->offsets.clear();
+        for (const Facet& fa : facets)
+          if (fa.alive) inner->normals.push_back(fa.n), inner->offsets.push_back(fa.b);
+      }
       return out;
     }
     if (seen[static_cast<std::size_t>(id)] || static_cast<int>(pts.size()) >= max_points) return out;  // inconsistent
@@ -401,13 +422,14 @@ EpaResult run(const Oracle& support, const BoxSupport& box_support, const std::v
             break;
           }
         if (!linked) return out;
+        // The ridge opposite slot s contains q and four other points: their bit mask (point indices
+        // < 64) identifies it; the two new facets sharing it are paired through a table.
+        std::uint64_t others = 0;  // the facet's points except q
+        for (int t = 0; t < 6; ++t)
+          if (t != k) others |= std::uint64_t{1} << nf.v[static_cast<std::size_t>(t)];
         for (int s = 0; s < 6; ++s) {
           if (s == k) continue;
-          // The ridge opposite slot s contains q and four other points: their bit mask (point
-          // indices < 64) identifies it; the two new facets sharing it are paired through a table.
-          std::uint64_t key = 0;
-          for (int t = 0; t < 6; ++t)
-            if (t != s && t != k) key |= std::uint64_t{1} << nf.v[static_cast<std::size_t>(t)];
+          const std::uint64_t key = others & ~(std::uint64_t{1} << nf.v[static_cast<std::size_t>(s)]);
           std::uint32_t slot = static_cast<std::uint32_t>((key * 0x9E3779B97F4A7C15ull) >> 52);  // 12 bits
           while (true) {
             RidgeSlot& e = table[slot];
@@ -432,7 +454,7 @@ EpaResult run(const Oracle& support, const BoxSupport& box_support, const std::v
     }
     for (const int fi : visible) facets[static_cast<std::size_t>(fi)].alive = false;
     if (2 * paired != ridge_count) return out;  // an unpaired ridge: the horizon is not a closed manifold
-    for (const int ni : created) heap.emplace(facets[static_cast<std::size_t>(ni)].margin, ni);
+    for (const int ni : created) push(facets[static_cast<std::size_t>(ni)].margin, ni);
     out.facets_created += static_cast<int>(created.size());
   }
 }
@@ -445,18 +467,18 @@ double point_scale(const GraspGeometry& g) {
 
 }  // namespace
 
-EpaResult epa_contact_set(const GraspGeometry& g, const std::vector<Vec6>& seeds, double stop_below) {
+EpaResult epa_contact_set(const GraspGeometry& g, const std::vector<Vec6>& seeds, double stop_below, HalfSpaces* inner) {
   if (g.fingers != 2 || !(g.fbar > 0)) return {};
   const ContactSetOracle oracle(g);
   auto box = [&g](const Vec6& n) { return g.support_box(n); };
-  return run(oracle, box, seeds, 2.0 * g.fbar * point_scale(g), stop_below, 64);
+  return run(oracle, box, seeds, 2.0 * g.fbar * point_scale(g), stop_below, 64, inner);
 }
 
 EpaResult epa_union(const GraspGeometry& g) {
   if (g.fingers != 2) return {};
   const UnionOracle oracle(g);
   auto zero = [](const Vec6&) { return 0.0; };
-  return run(oracle, zero, {}, point_scale(g), -kInf, 48);
+  return run(oracle, zero, {}, point_scale(g), -kInf, 48, nullptr);
 }
 
 }  // namespace pilegrasp::quality::detail

@@ -93,15 +93,37 @@ HalfSpaces contact_set_facets(const GraspGeometry& g, Method method) {
 }
 
 namespace {
-// EPA answers "inside" only with a clear margin; borderline, outside and lower-dimensional cases go
-// through the enumeration (and its QP), exactly as before.
+// EPA answers "inside" only with a clear margin and "outside" only with a clear violation (its value
+// is an upper bound on s); borderline and lower-dimensional cases go through the enumeration.
 constexpr double kEpaInsideMargin = 1e-7;  // N; EPA's own error is <= 1e-10 of the point scale
+
+// Distance from e to C' (Wolfe's min-norm point): Minkowski oracle (fast) or the candidate points.
+double distance_to_set(const GraspGeometry& g, Method method, const Mat6X& points, const Vec6& e) {
+  return method == Method::Fast ? distance_to_contact_set(g, e).distance : distance_to_hull(points, e).distance;
+}
+
+// Largest distance to C' over the box vertices outside the half-spaces h (spec §5.2 step 7). h is
+// C' itself or an inner polytope Q of it: a vertex inside Q lies in C' (distance 0), every other
+// vertex gets its exact QP distance.
+double farthest_outside_distance(const GraspGeometry& g, const HalfSpaces& h, Method method) {
+  const Mat6X pts = method == Method::Fast ? Mat6X() : g.candidate_points();
+  Mat6X normals(6, static_cast<Eigen::Index>(h.normals.size()));
+  for (std::size_t j = 0; j < h.normals.size(); ++j) normals.col(static_cast<Eigen::Index>(j)) = h.normals[j];
+  const Eigen::Map<const Eigen::VectorXd> offsets(h.offsets.data(), static_cast<Eigen::Index>(h.offsets.size()));
+  double worst = 0;
+  for (const Vec6& e : g.box_vertices) {
+    if ((offsets - normals.transpose() * e).minCoeff() >= -kInsideTol) continue;
+    worst = std::max(worst, distance_to_set(g, method, pts, e));
+  }
+  return worst;
+}
 }  // namespace
 
 RobustnessResult equilibrium_robustness_warm(const GraspGeometry& g, const std::vector<Vec6>& warm_normals,
                                              double stop_below) {
   if (fast_applicable(g)) {
-    const detail::EpaResult e = detail::epa_contact_set(g, warm_normals, stop_below);
+    HalfSpaces inner;
+    const detail::EpaResult e = detail::epa_contact_set(g, warm_normals, stop_below, &inner);
     if (e.status == detail::EpaResult::Below) {
       RobustnessResult r;
       r.s = e.value;
@@ -115,6 +137,19 @@ RobustnessResult equilibrium_robustness_warm(const GraspGeometry& g, const std::
       r.case_name = "inside";
       r.rank = 6;
       r.binding_normal = e.normal;
+      return r;
+    }
+    // Clearly outside (s <= e.value < 0): the QP distances of the vertices outside EPA's inner hull
+    // Q are exact, and the vertices inside Q lie in C'; no facet enumeration is needed.
+    if (e.status == detail::EpaResult::Converged && e.value < -kEpaInsideMargin &&
+        contact_set_rank(g, Method::Fast) == 6) {
+      RobustnessResult r;
+      r.s = -farthest_outside_distance(g, inner, Method::Fast);
+      r.case_name = "outside";
+      r.rank = 6;
+      r.binding_normal = e.normal;
+      r.facet_count = inner.normals.size();
+      r.proven_below = r.s < stop_below;
       return r;
     }
   }
@@ -136,10 +171,7 @@ RobustnessResult equilibrium_robustness(const GraspGeometry& g, Method method, c
     r.case_name = "degenerate";
     double worst = 0;
     const Mat6X pts = method == Method::Fast ? Mat6X() : g.candidate_points();
-    for (const Vec6& e : g.box_vertices) {
-      const double d = method == Method::Fast ? distance_to_contact_set(g, e).distance : distance_to_hull(pts, e).distance;
-      worst = std::max(worst, d);
-    }
+    for (const Vec6& e : g.box_vertices) worst = std::max(worst, distance_to_set(g, method, pts, e));
     r.s = -worst;
     return r;
   }
@@ -163,17 +195,7 @@ RobustnessResult equilibrium_robustness(const GraspGeometry& g, Method method, c
   }
   // Outside (step 7): the QP distance of every violating vertex; inside vertices have sd >= 0.
   r.case_name = "outside";
-  double worst = 0;
-  const Mat6X pts = method == Method::Fast ? Mat6X() : g.candidate_points();
-  for (const Vec6& e : g.box_vertices) {
-    double gv = kInf;
-    for (std::size_t j = 0; j < h.normals.size() && gv >= -kInsideTol; ++j)
-      gv = std::min(gv, h.offsets[j] - h.normals[j].dot(e));
-    if (gv >= -kInsideTol) continue;
-    const double d = method == Method::Fast ? distance_to_contact_set(g, e).distance : distance_to_hull(pts, e).distance;
-    worst = std::max(worst, d);
-  }
-  r.s = -worst;
+  r.s = -farthest_outside_distance(g, h, method);
   r.binding_normal = h.normals[arg];
   return r;
 }

@@ -33,7 +33,10 @@ struct EpaResult {
   int facets_created = 0;
 };
 /// P = C', E = the task box; `seeds`: warm-start directions (e.g. neighbours' binding normals).
-EpaResult epa_contact_set(const GraspGeometry& g, const std::vector<Vec6>& seeds, double stop_below);
+/// `inner` (optional), filled when converged with value < 0: the facets of the final inner hull Q
+/// (conv of support points of C', so Q is a subset of C').
+EpaResult epa_contact_set(const GraspGeometry& g, const std::vector<Vec6>& seeds, double stop_below,
+                          HalfSpaces* inner = nullptr);
 /// P = conv(W_1 U W_2), E = {0} (eps_L1).
 EpaResult epa_union(const GraspGeometry& g);
 
