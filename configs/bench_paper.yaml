@@ -19,5 +19,5 @@ bench:
     no_watershed: ["pipeline.segmenter={plugin: table_watershed, params: {watershed: false}}"]
     no_interference: ["pipeline.ranker=null"]
     no_change_detection: ["loop.change_detection=false"]
-    # The retry policy off (loop.failure_memory: after a failed pinch, re-plan as if nothing failed).
-    no_retry_policy: ["loop.failure_memory=0"]
+    # The retry policy on (off by default: on 20 paired piles it did not change success).
+    retry_policy: ["loop.failure_memory=4"]

@@ -405,7 +405,7 @@ ParamSchema loop_schema() {
       ParamBuilder("min_index_value").number(0.0).range(-1e9, 1e9).unit("index unit").doc("grasps whose index value is below this are not feasible"),
       ParamBuilder("bin_position").numbers({}, std::nullopt).unit("m").doc("table-frame drop point [x, y, z]; empty = the cell's bin"),
       ParamBuilder("change_detection").boolean(true).doc("reuse hypotheses of unchanged objects (needs pipeline.change_detector)"),
-      ParamBuilder("failure_memory").integer(4).range(0, 1000).unit("plans").doc("retry policy: for this many plans after a failed grasp, its object is tried last and grasps like it last within the object (0 = off)"),
+      ParamBuilder("failure_memory").integer(0).range(0, 1000).unit("plans").doc("retry policy: for this many plans after a failed grasp, its object is tried last and grasps like it last within the object (0 = off)"),
       ParamBuilder("failure_radius").number(0.02).range(0.0, 1.0).unit("m").doc("retry policy: a grasp centre this near a failed one is in the same place"),
       ParamBuilder("failure_yaw_deg").number(20.0).range(0.0, 90.0).unit("deg").doc("retry policy: a grasp yaw this near a failed one is the same direction"),
       ParamBuilder("rebound").boolean(true).doc("ask the index for each candidate's bound again just before its exact evaluation"),

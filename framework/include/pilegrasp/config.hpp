@@ -33,7 +33,7 @@ struct LoopConfig {
   Eigen::Vector3d bin_position{0.0, 0.0, 0.0};  ///< table frame; zero = ask the cell
   bool has_bin_position = false;
   bool use_change_detection = true;
-  int failure_memory = 4;            ///< plans the retry policy remembers a failed grasp (0 = off)
+  int failure_memory = 0;            ///< plans the retry policy remembers a failed grasp (0 = off)
   double failure_radius = 0.02;      ///< m, retry policy: "the same place"
   double failure_yaw_deg = 20.0;     ///< retry policy: "the same direction"
   bool rebound = true;               ///< planner: bound again just before each exact evaluation
