@@ -45,6 +45,28 @@ loop:
   return r;
 }
 
+/// One object with 20 hypotheses, planned with bounds and without, by the test index with
+/// `index_params`.
+std::pair<PlanResult, PlanResult> plan_with_and_without_bounds(const std::string& index_params) {
+  TempDir d;
+  const std::string cfg = d.write("p.yaml", std::string("plugin_paths: [") + TEST_PLUGINS_GOOD + "]\n" + R"(
+pipeline:
+  segmenter: { plugin: test_segmenter }
+  sampler: { plugin: test_sampler, params: { per_object: 20 } }
+  index: { plugin: test_index, params: )" + index_params + " }\n");
+  Host host = load_host(cfg, {});
+  Pipeline pipeline = build_pipeline(host, 1);
+  RgbdFrame f;
+  f.intrinsics = {16, 4, 10, 10, 8, 2};
+  f.depth.assign(64, 1.0f);
+  f.depth[0] = 0.5f;
+  Planner with_bounds(pipeline, GripperDescription{}, PlannerOptions{0.0, true, 1e-9});
+  PlanResult a = with_bounds.plan(f);
+  Planner without(pipeline, GripperDescription{}, PlannerOptions{0.0, false, 1e-9});
+  PlanResult b = without.plan(f);
+  return {std::move(a), std::move(b)};
+}
+
 }  // namespace
 
 TEST_CASE("pick loop: clears the pile and stops with 'cleared'") {
@@ -147,23 +169,7 @@ TEST_CASE("pick loop: the safety envelope refuses moves before they reach the ar
 }
 
 TEST_CASE("planner: bounds skip exact evaluations that cannot change the choice") {
-  TempDir d;
-  const std::string cfg = d.write("p.yaml", std::string("plugin_paths: [") + TEST_PLUGINS_GOOD + "]\n" + R"(
-pipeline:
-  segmenter: { plugin: test_segmenter }
-  sampler: { plugin: test_sampler, params: { per_object: 20 } }
-  index: { plugin: test_index, params: { value: 10, bound_slack: 0 } }
-)");
-  Host host = load_host(cfg, {});
-  Pipeline pipeline = build_pipeline(host, 1);
-  RgbdFrame f;
-  f.intrinsics = {16, 4, 10, 10, 8, 2};
-  f.depth.assign(64, 1.0f);
-  f.depth[0] = 0.5f;
-  Planner with_bounds(pipeline, GripperDescription{}, PlannerOptions{0.0, true, 1e-9});
-  auto a = with_bounds.plan(f);
-  Planner without(pipeline, GripperDescription{}, PlannerOptions{0.0, false, 1e-9});
-  auto b = without.plan(f);
+  const auto [a, b] = plan_with_and_without_bounds("{ value: 10, bound_slack: 0 }");
   REQUIRE(a.chosen);
   REQUIRE(b.chosen);
   CHECK(a.chosen->grasp.index_in_object == b.chosen->grasp.index_in_object);
@@ -173,23 +179,7 @@ pipeline:
 }
 
 TEST_CASE("planner: an index's early exit skips grasps that cannot tie, choosing the same grasp") {
-  TempDir d;
-  const std::string cfg = d.write("p.yaml", std::string("plugin_paths: [") + TEST_PLUGINS_GOOD + "]\n" + R"(
-pipeline:
-  segmenter: { plugin: test_segmenter }
-  sampler: { plugin: test_sampler, params: { per_object: 20 } }
-  index: { plugin: test_index, params: { value: 10, bound_slack: 100, early_exit: true } }
-)");
-  Host host = load_host(cfg, {});
-  Pipeline pipeline = build_pipeline(host, 1);
-  RgbdFrame f;
-  f.intrinsics = {16, 4, 10, 10, 8, 2};
-  f.depth.assign(64, 1.0f);
-  f.depth[0] = 0.5f;
-  Planner with_bounds(pipeline, GripperDescription{}, PlannerOptions{0.0, true, 1e-9});
-  auto a = with_bounds.plan(f);
-  Planner without(pipeline, GripperDescription{}, PlannerOptions{0.0, false, 1e-9});
-  auto b = without.plan(f);
+  const auto [a, b] = plan_with_and_without_bounds("{ value: 10, bound_slack: 100, early_exit: true }");
   REQUIRE(a.chosen);
   REQUIRE(b.chosen);
   CHECK(a.chosen->grasp.index_in_object == b.chosen->grasp.index_in_object);
