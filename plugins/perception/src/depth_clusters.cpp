@@ -13,15 +13,6 @@ namespace pilegrasp::perception {
 
 namespace {
 
-/// Buffers reused between frames (one per thread): no page faults or memsets of frame-sized
-/// scratch on every call. Everything is sized to the mask's bounding rectangle.
-struct ClusterWorkspace {
-  std::vector<std::int32_t> parent;
-  std::vector<std::uint8_t> valid, edge;
-  std::vector<float> nx, ny, nz;
-  std::vector<std::int32_t> size, id, label, queue;
-};
-
 struct Vec3 {
   float x, y, z;
   Vec3 operator-(const Vec3& o) const { return {x - o.x, y - o.y, z - o.z}; }
@@ -29,7 +20,27 @@ struct Vec3 {
   [[nodiscard]] float dot(const Vec3& o) const { return x * o.x + y * o.y + z * o.z; }
   [[nodiscard]] Vec3 cross(const Vec3& o) const { return {y * o.z - z * o.y, z * o.x - x * o.z, x * o.y - y * o.x}; }
   [[nodiscard]] float norm2() const { return dot(*this); }
+  [[nodiscard]] bool nonzero() const { return x != 0.0f || y != 0.0f || z != 0.0f; }
 };
+
+/// Buffers reused between frames (one per thread): no page faults or large allocations per
+/// frame. The per-pixel arrays cover the mask's bounding rectangle plus a border of `pad`
+/// pixels that are never points, so neighbour and stencil reads need no bounds checks.
+struct ClusterWorkspace {
+  std::vector<std::uint8_t> valid, step;
+  std::vector<std::uint8_t> edge;  // the rectangle without the border (an OpenCV image)
+  std::vector<Vec3> normals;
+  std::vector<std::int32_t> parent, size, label, queue;
+};
+
+/// Resizes `v` to `n` elements, every one `value`, reusing its capacity.
+template <class T>
+void refill(std::vector<T>& v, std::size_t n, T value) {
+  v.resize(n);
+  std::fill(v.begin(), v.end(), value);
+}
+
+constexpr int kMaxStep = 16;  // px; bounds the normal and crease stencils (normal_radius at very short range)
 
 }  // namespace
 
@@ -49,27 +60,42 @@ void depth_clusters(const RgbdFrame& frame, const TableView& view, const Mask& o
   if (roi.empty()) return;  // no object pixel: no clusters, a normal result
   out.bounds = {roi.x, roi.y, roi.width, roi.height};
   const int rw = roi.width, rh = roi.height;
-  const std::size_t n = static_cast<std::size_t>(rw) * rh;
-  thread_local ClusterWorkspace ws;
-  auto full = [&](int j) { return static_cast<std::size_t>(j / rw + roi.y) * w + static_cast<std::size_t>(j % rw + roi.x); };
-  auto point = [&](std::size_t i) { return Vec3{view.x[i], view.y[i], view.z[i]}; };
+  const bool creases = options.crease_angle_deg > 0;
+  const bool colour = options.color_edge_threshold > 0;
+  const bool any_edges = creases || colour;
+
+  // Three indexings of one pixel (u, v) of the rectangle: `j` in the padded workspace (stride
+  // `s`), `i` in the frame (stride w), `e` in the unpadded edge image (stride rw). A neighbour
+  // offset (du, dv) is du + dv * stride in each.
+  const int pad = creases ? kMaxStep : 1;
+  const std::ptrdiff_t s = rw + 2 * pad;
+  const std::size_t np = static_cast<std::size_t>(s) * static_cast<std::size_t>(rh + 2 * pad);
+  auto padded = [&](int u, int v) { return static_cast<std::ptrdiff_t>(v + pad) * s + (u + pad); };
+  auto in_frame = [&](int u, int v) { return static_cast<std::ptrdiff_t>(v + roi.y) * w + (u + roi.x); };
+  thread_local ClusterWorkspace workspace;
+  ClusterWorkspace& ws = workspace;  // one thread-local lookup, not one per access
+  const float* px = view.x.data();
+  const float* py = view.y.data();
+  const float* pz = view.z.data();
+  const float* depth = frame.depth.data();
+  auto point = [&](std::ptrdiff_t i) { return Vec3{px[i], py[i], pz[i]}; };
+  const auto tol = static_cast<float>(options.tolerance), tol_slope = static_cast<float>(options.tolerance_per_metre);
+  auto link_tolerance = [&](std::ptrdiff_t i) { return tol + tol_slope * depth[i]; };
 
   // Mask pixels with valid depth are points (table frame: distances are the same as in the
   // camera frame); pixels without depth never join.
-  ws.valid.assign(n, 0);
+  refill<std::uint8_t>(ws.valid, np, 0);
+  std::uint8_t* valid = ws.valid.data();
+  const int mask_dx = roi.x - object_mask.roi_x, mask_dy = roi.y - object_mask.roi_y;
   for (int v = 0; v < rh; ++v) {
-    const std::size_t row = static_cast<std::size_t>(v + roi.y) * w + roi.x;
-    for (int u = 0; u < rw; ++u) {
-      const std::size_t i = row + u;
-      ws.valid[static_cast<std::size_t>(v) * rw + u] = object_mask.at(u + roi.x, v + roi.y) && valid_depth(frame.depth[i]);
-    }
+    const std::uint8_t* m = object_mask.data.data() + static_cast<std::size_t>(v + mask_dy) * object_mask.roi_width + mask_dx;
+    const float* d = depth + in_frame(0, v);
+    std::uint8_t* out_row = valid + padded(0, v);
+    for (int u = 0; u < rw; ++u) out_row[u] = m[u] && valid_depth(d[u]);
   }
-  const auto tol = static_cast<float>(options.tolerance), tol_slope = static_cast<float>(options.tolerance_per_metre);
-  auto link_tolerance = [&](std::size_t i) { return tol + tol_slope * frame.depth[i]; };
 
-  const bool creases = options.crease_angle_deg > 0;
-  const bool colour = options.color_edge_threshold > 0;
-  ws.edge.assign(n, 0);
+  refill<std::uint8_t>(ws.edge, static_cast<std::size_t>(rw) * rh, 0);
+  std::uint8_t* edge = ws.edge.data();
   if (creases) {
     // Surface normals by central differences over `normal_radius` (one-sided next to a depth
     // step, so a normal never mixes two surfaces), oriented towards the camera.
@@ -77,72 +103,79 @@ void depth_clusters(const RgbdFrame& frame, const TableView& view, const Mask& o
                       static_cast<float>(view.camera_to_table(2, 3))};
     const auto f = static_cast<float>(0.5 * (frame.intrinsics.fx + frame.intrinsics.fy));
     const auto radius_px = static_cast<float>(options.normal_radius) * f;
-    constexpr int kMaxStep = 16;  // px; bounds the stencil (normal_radius at very short range)
-    ws.nx.assign(n, 0.0f);
-    ws.ny.assign(n, 0.0f);
-    ws.nz.assign(n, 0.0f);
-    auto in_roi_valid = [&](int u, int v) { return u >= 0 && v >= 0 && u < rw && v < rh && ws.valid[static_cast<std::size_t>(v) * rw + u]; };
-    auto full_uv = [&](int u, int v) { return static_cast<std::size_t>(v + roi.y) * w + static_cast<std::size_t>(u + roi.x); };
-    auto step_px = [&](std::size_t i) {
-      return std::clamp(static_cast<int>(std::lround(radius_px / frame.depth[i])), 1, kMaxStep);
-    };
-    // Difference along (du, dv) over k pixels: central when both sides continue the surface.
-    auto difference = [&](int u, int v, int du, int dv, int k, float limit, Vec3& d) {
-      const Vec3 p = point(full_uv(u, v));
-      bool fwd = in_roi_valid(u + k * du, v + k * dv), bwd = in_roi_valid(u - k * du, v - k * dv);
+    // Stencil length per point, once (both passes below use it).
+    ws.step.resize(np);
+    std::uint8_t* step = ws.step.data();
+    for (int v = 0; v < rh; ++v) {
+      const std::ptrdiff_t j0 = padded(0, v), i0 = in_frame(0, v);
+      for (int u = 0; u < rw; ++u)
+        if (valid[j0 + u])
+          step[j0 + u] = static_cast<std::uint8_t>(std::clamp(static_cast<int>(std::lround(radius_px / depth[i0 + u])), 1, kMaxStep));
+    }
+    ws.normals.resize(np);  // read only where `valid`, so only those are written
+    Vec3* nrm_of = ws.normals.data();
+    // Difference along a direction over k pixels (offsets dj, di): central when both sides
+    // continue the surface.
+    auto difference = [&](std::ptrdiff_t j, std::ptrdiff_t i, std::ptrdiff_t dj, std::ptrdiff_t di, float limit, Vec3& d) {
+      const Vec3 p = point(i);
+      bool fwd = valid[j + dj], bwd = valid[j - dj];
       Vec3 a{}, b{};
-      if (fwd) { a = point(full_uv(u + k * du, v + k * dv)) - p; fwd = a.norm2() < limit * limit; }
-      if (bwd) { b = p - point(full_uv(u - k * du, v - k * dv)); bwd = b.norm2() < limit * limit; }
+      if (fwd) { a = point(i + di) - p; fwd = a.norm2() < limit * limit; }
+      if (bwd) { b = p - point(i - di); bwd = b.norm2() < limit * limit; }
       if (fwd && bwd) d = a + b;
       else if (fwd) d = a;
       else if (bwd) d = b;
       else return false;
       return true;
     };
-    for (int v = 0; v < rh; ++v)
+    for (int v = 0; v < rh; ++v) {
+      const std::ptrdiff_t j0 = padded(0, v), i0 = in_frame(0, v);
       for (int u = 0; u < rw; ++u) {
-        const std::size_t j = static_cast<std::size_t>(v) * rw + u;
-        if (!ws.valid[j]) continue;
-        const std::size_t i = full_uv(u, v);
-        const int k = step_px(i);
+        const std::ptrdiff_t j = j0 + u, i = i0 + u;
+        if (!valid[j]) continue;
+        nrm_of[j] = Vec3{0.0f, 0.0f, 0.0f};
+        const int k = step[j];
         const float limit = static_cast<float>(k) * link_tolerance(i);
         Vec3 du{}, dv{};
-        if (!difference(u, v, 1, 0, k, limit, du) || !difference(u, v, 0, 1, k, limit, dv)) continue;
+        if (!difference(j, i, k, k, limit, du) || !difference(j, i, k * s, k * static_cast<std::ptrdiff_t>(w), limit, dv)) continue;
         Vec3 nrm = dv.cross(du);
         const float len2 = nrm.norm2();
         if (!(len2 > 0)) continue;
-        const float s = (nrm.dot(camera - point(i)) >= 0 ? 1.0f : -1.0f) / std::sqrt(len2);
-        ws.nx[j] = s * nrm.x;
-        ws.ny[j] = s * nrm.y;
-        ws.nz[j] = s * nrm.z;
+        const float sign = (nrm.dot(camera - point(i)) >= 0 ? 1.0f : -1.0f) / std::sqrt(len2);
+        nrm_of[j] = Vec3{sign * nrm.x, sign * nrm.y, sign * nrm.z};
       }
-    auto normal = [&](std::size_t j) { return Vec3{ws.nx[j], ws.ny[j], ws.nz[j]}; };
-    auto has_normal = [&](std::size_t j) { return ws.nx[j] != 0.0f || ws.ny[j] != 0.0f || ws.nz[j] != 0.0f; };
+    }
     const auto cos_crease = static_cast<float>(std::cos(options.crease_angle_deg * M_PI / 180.0));
     const int dirs[4][2] = {{1, 0}, {0, 1}, {1, 1}, {1, -1}};
-    for (int v = 0; v < rh; ++v)
+    std::ptrdiff_t dir_j[4], dir_i[4];
+    for (int q = 0; q < 4; ++q) {
+      dir_j[q] = dirs[q][0] + dirs[q][1] * s;
+      dir_i[q] = dirs[q][0] + dirs[q][1] * static_cast<std::ptrdiff_t>(w);
+    }
+    for (int v = 0; v < rh; ++v) {
+      const std::ptrdiff_t j0 = padded(0, v), i0 = in_frame(0, v);
+      std::uint8_t* edge_row = edge + static_cast<std::size_t>(v) * rw;
       for (int u = 0; u < rw; ++u) {
-        const std::size_t j = static_cast<std::size_t>(v) * rw + u;
-        if (!ws.valid[j]) continue;
-        const std::size_t i = full_uv(u, v);
-        const int k = step_px(i);
-        bool edge = false;
-        for (const auto& d : dirs) {
+        const std::ptrdiff_t j = j0 + u, i = i0 + u;
+        if (!valid[j]) continue;
+        const int k = step[j];
+        bool is_edge = false;
+        for (int q = 0; q < 4; ++q) {
           // Normals k pixels to either side: a concave turn sharper than the crease angle is
           // where two surfaces of different objects meet (LCCP-style convexity test).
-          const int ua = u - k * d[0], va = v - k * d[1], ub = u + k * d[0], vb = v + k * d[1];
-          if (!in_roi_valid(ua, va) || !in_roi_valid(ub, vb)) continue;
-          const std::size_t ja = static_cast<std::size_t>(va) * rw + ua, jb = static_cast<std::size_t>(vb) * rw + ub;
-          if (!has_normal(ja) || !has_normal(jb)) continue;
-          const Vec3 na = normal(ja), nb = normal(jb);
+          const std::ptrdiff_t ja = j - k * dir_j[q], jb = j + k * dir_j[q];
+          if (!valid[ja] || !valid[jb]) continue;
+          const Vec3 na = nrm_of[ja], nb = nrm_of[jb];
+          if (!na.nonzero() || !nb.nonzero()) continue;
           if (na.dot(nb) >= cos_crease) continue;
-          const Vec3 pa = point(full_uv(ua, va)), pb = point(full_uv(ub, vb));
+          const Vec3 pa = point(i - k * dir_i[q]), pb = point(i + k * dir_i[q]);
           const float span = 2.0f * static_cast<float>(k) * link_tolerance(i);
           if ((pa - pb).norm2() > span * span) continue;  // a depth step, not a crease
-          if ((na - nb).dot(pa - pb) < 0) { edge = true; break; }
+          if ((na - nb).dot(pa - pb) < 0) { is_edge = true; break; }
         }
-        ws.edge[j] = edge ? 255 : 0;
+        edge_row[u] = is_edge ? 255 : 0;
       }
+    }
   }
   if (colour) {
     cv::Mat channels[3];
@@ -160,85 +193,119 @@ void depth_clusters(const RgbdFrame& frame, const TableView& view, const Mask& o
     for (int v = 0; v < rh; ++v) {
       const auto* st = strength.ptr<short>(v);
       for (int u = 0; u < rw; ++u)
-        if (st[u] >= thr4) ws.edge[static_cast<std::size_t>(v) * rw + u] = 255;
+        if (st[u] >= thr4) edge[static_cast<std::size_t>(v) * rw + u] = 255;
     }
   }
-  const bool any_edges = creases || colour;
   if (any_edges) {
     // One pixel of dilation closes the gaps that depth noise leaves in an edge line.
-    cv::Mat edges(rh, rw, CV_8UC1, ws.edge.data());
+    cv::Mat edges(rh, rw, CV_8UC1, edge);
     cv::dilate(edges, edges, cv::Mat());
   }
 
-  // Union-find over the non-edge points: 8-neighbours closer than the tolerance join.
-  ws.parent.assign(n, -1);  // -1: not a point (or an edge pixel, assigned later)
-  for (std::size_t j = 0; j < n; ++j)
-    if (ws.valid[j] && !ws.edge[j]) ws.parent[j] = static_cast<std::int32_t>(j);
+  // Union-find over the non-edge points: 8-neighbours closer than the tolerance join. The
+  // tolerance is the one of the pixel first in scan order.
+  refill<std::int32_t>(ws.parent, np, -1);  // -1: not a point (or an edge pixel, assigned later)
+  std::int32_t* parent = ws.parent.data();
+  for (int v = 0; v < rh; ++v) {
+    const std::ptrdiff_t j0 = padded(0, v);
+    const std::uint8_t* edge_row = edge + static_cast<std::size_t>(v) * rw;
+    for (int u = 0; u < rw; ++u)
+      if (valid[j0 + u] && !edge_row[u]) parent[j0 + u] = static_cast<std::int32_t>(j0 + u);
+  }
   auto root = [&](std::int32_t x) {
-    while (ws.parent[x] != x) x = ws.parent[x] = ws.parent[ws.parent[x]];
+    while (parent[x] != x) x = parent[x] = parent[parent[x]];
     return x;
   };
-  auto close = [&](std::size_t a, std::size_t b) {
-    const std::size_t ia = full(static_cast<int>(a)), ib = full(static_cast<int>(b));
+  auto close = [&](std::ptrdiff_t ia, std::ptrdiff_t ib) {
     const float t = link_tolerance(ia);
     return (point(ia) - point(ib)).norm2() <= t * t;
   };
-  auto link = [&](std::size_t a, std::size_t b) {
-    if (ws.parent[b] < 0 || !close(a, b)) return;
-    const auto ra = root(static_cast<std::int32_t>(a)), rb = root(static_cast<std::int32_t>(b));
-    if (ra != rb) ws.parent[std::max(ra, rb)] = std::min(ra, rb);
-  };
-  for (int v = 0; v < rh; ++v)
+  const std::ptrdiff_t forward_j[4] = {1, s, s + 1, s - 1};
+  const std::ptrdiff_t forward_i[4] = {1, w, w + 1, w - 1};
+  for (int v = 0; v < rh; ++v) {
+    const std::ptrdiff_t j0 = padded(0, v), i0 = in_frame(0, v);
     for (int u = 0; u < rw; ++u) {
-      const std::size_t j = static_cast<std::size_t>(v) * rw + u;
-      if (ws.parent[j] < 0) continue;
-      if (u + 1 < rw) link(j, j + 1);
-      if (v + 1 < rh) {
-        link(j, j + rw);
-        if (u + 1 < rw) link(j, j + rw + 1);
-        if (u > 0) link(j, j + rw - 1);
+      const std::ptrdiff_t j = j0 + u;
+      if (parent[j] < 0) continue;
+      for (int q = 0; q < 4; ++q) {
+        const std::ptrdiff_t b = j + forward_j[q];
+        if (parent[b] < 0 || !close(i0 + u, i0 + u + forward_i[q])) continue;
+        const auto ra = root(static_cast<std::int32_t>(j)), rb = root(static_cast<std::int32_t>(b));
+        if (ra != rb) parent[std::max(ra, rb)] = std::min(ra, rb);
       }
     }
-  ws.size.assign(n, 0);
-  for (std::size_t j = 0; j < n; ++j) if (ws.parent[j] >= 0) ++ws.size[root(static_cast<std::int32_t>(j))];
+  }
+  // Component sizes at the roots (a root is its component's first pixel in scan order).
+  ws.size.resize(np);
+  std::int32_t* size = ws.size.data();
+  for (int v = 0; v < rh; ++v) {
+    const std::ptrdiff_t j0 = padded(0, v);
+    for (int u = 0; u < rw; ++u)
+      if (parent[j0 + u] == j0 + u) size[j0 + u] = 0;
+  }
+  for (int v = 0; v < rh; ++v) {
+    const std::ptrdiff_t j0 = padded(0, v);
+    for (int u = 0; u < rw; ++u)
+      if (parent[j0 + u] >= 0) ++size[root(static_cast<std::int32_t>(j0 + u))];
+  }
 
   // Seeds: clusters of at least min_points (before growth, a quarter of it when edges were cut
   // out, since the edge bands take pixels from every cluster). Then edge pixels and smaller
   // fragments join the seed they touch in 3-D first (breadth-first, so each pixel goes to the
-  // nearest seed along the surface).
+  // nearest seed along the surface). A seed's number replaces its size at the root (as -id).
   const int seed_points = any_edges ? std::max(1, options.min_points / 4) : options.min_points;
-  ws.id.assign(n, 0);
-  ws.label.assign(n, 0);
+  ws.label.resize(np);  // read only where `valid`, so only those are written
+  std::int32_t* label = ws.label.data();
   ws.queue.clear();
   int next = 0;
-  for (std::size_t j = 0; j < n; ++j) {
-    if (ws.parent[j] < 0) continue;
-    const auto r = root(static_cast<std::int32_t>(j));
-    if (ws.size[r] < seed_points) continue;
-    if (ws.id[r] == 0) ws.id[r] = ++next;
-    ws.label[j] = ws.id[r];
-    if (any_edges) ws.queue.push_back(static_cast<std::int32_t>(j));
+  for (int v = 0; v < rh; ++v) {
+    const std::ptrdiff_t j0 = padded(0, v);
+    for (int u = 0; u < rw; ++u) {
+      const std::ptrdiff_t j = j0 + u;
+      if (!valid[j]) continue;
+      label[j] = 0;
+      if (parent[j] < 0) continue;
+      std::int32_t& r = size[root(static_cast<std::int32_t>(j))];
+      if (r >= 0 && r < seed_points) continue;
+      if (r >= 0) r = -(++next);
+      label[j] = -r;
+      if (any_edges) ws.queue.push_back(static_cast<std::int32_t>(j));
+    }
   }
+  // Queue entries are padded indices; the frame index follows from the row.
+  auto frame_index = [&](std::ptrdiff_t j) {
+    const std::ptrdiff_t v = j / s - pad, u = j % s - pad;
+    return in_frame(static_cast<int>(u), static_cast<int>(v));
+  };
+  const std::ptrdiff_t nb_j[8] = {1, -1, s, -s, s + 1, -s - 1, -s + 1, s - 1};
+  const std::ptrdiff_t nb_i[8] = {1, -1, w, -w, w + 1, -w - 1, -w + 1, w - 1};
   for (std::size_t head = 0; head < ws.queue.size(); ++head) {
-    const auto j = static_cast<std::size_t>(ws.queue[head]);
-    const int u = static_cast<int>(j % rw), v = static_cast<int>(j / rw);
-    const int nb[8][2] = {{1, 0}, {-1, 0}, {0, 1}, {0, -1}, {1, 1}, {-1, -1}, {1, -1}, {-1, 1}};
-    for (const auto& d : nb) {
-      const int uu = u + d[0], vv = v + d[1];
-      if (uu < 0 || vv < 0 || uu >= rw || vv >= rh) continue;
-      const std::size_t q = static_cast<std::size_t>(vv) * rw + uu;
-      if (!ws.valid[q] || ws.label[q] != 0 || !close(j, q)) continue;
-      ws.label[q] = ws.label[j];
-      ws.queue.push_back(static_cast<std::int32_t>(q));
+    const std::ptrdiff_t j = ws.queue[head];
+    std::ptrdiff_t i = -1;  // computed on the first neighbour that needs it
+    for (int q = 0; q < 8; ++q) {
+      const std::ptrdiff_t b = j + nb_j[q];
+      if (!valid[b] || label[b] != 0) continue;
+      if (i < 0) i = frame_index(j);
+      if (!close(i, i + nb_i[q])) continue;
+      label[b] = label[j];
+      ws.queue.push_back(static_cast<std::int32_t>(b));
     }
   }
   // Final size filter on the grown clusters and renumbering 1..N.
   std::vector<int> count(static_cast<std::size_t>(next) + 1, 0), renumber(static_cast<std::size_t>(next) + 1, 0);
-  for (std::size_t j = 0; j < n; ++j) ++count[ws.label[j]];
+  for (int v = 0; v < rh; ++v) {
+    const std::ptrdiff_t j0 = padded(0, v);
+    for (int u = 0; u < rw; ++u)
+      if (valid[j0 + u]) ++count[label[j0 + u]];
+  }
   int kept = 0;
   for (int l = 1; l <= next; ++l) if (count[l] >= options.min_points) renumber[l] = ++kept;
-  for (std::size_t j = 0; j < n; ++j)
-    if (ws.label[j]) out.data[full(static_cast<int>(j))] = renumber[ws.label[j]];
+  for (int v = 0; v < rh; ++v) {
+    const std::ptrdiff_t j0 = padded(0, v);
+    std::int32_t* dst = out.data.data() + in_frame(0, v);
+    for (int u = 0; u < rw; ++u)
+      if (valid[j0 + u] && label[j0 + u]) dst[u] = renumber[label[j0 + u]];
+  }
   out.count = kept;
 }
 

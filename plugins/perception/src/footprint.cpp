@@ -19,10 +19,28 @@ struct SegmentStats {
   int valid = 0;
   int boundary = 0;  ///< pixels with a 4-neighbour of another label (or background)
   int shared = 0;    ///< of those, next to another segment
-  int first = 0;     ///< start of the segment's pixels in the pixel list
+  int runs = 0;      ///< row runs of the segment
+  int first = 0;     ///< start of the segment's runs in the run list
   [[nodiscard]] bool seen() const { return pixels > 0; }
   [[nodiscard]] cv::Rect box() const { return {u0, v0, u1 - u0 + 1, v1 - v0 + 1}; }
 };
+
+/// Pixels [u0, u1) of image row v, all of one segment.
+struct Run {
+  int v, u0, u1;
+};
+
+/// std::ceil / std::floor of a float cell coordinate as an int, without the libm call (the
+/// build targets baseline x86-64, which has no rounding instruction); the coordinates here are
+/// a few thousand cells at most, far inside the int range where this is exact.
+int ceil_to_int(float x) {
+  const int t = static_cast<int>(x);
+  return t + (static_cast<float>(t) < x);
+}
+int floor_to_int(float x) {
+  const int t = static_cast<int>(x);
+  return t - (static_cast<float>(t) > x);
+}
 
 struct ContourSet {
   std::vector<cv::Point> outer;
@@ -78,42 +96,49 @@ std::vector<DetectedObject> objects_from_labels(const RgbdFrame& frame, const Ta
   const bool bounded = labels.bounds[2] >= 0 && labels.bounds[3] >= 0;
   const int u0 = bounded ? labels.bounds[0] : 0, v0 = bounded ? labels.bounds[1] : 0;
   const int u1 = bounded ? labels.bounds[0] + labels.bounds[2] : w, v1 = bounded ? labels.bounds[1] + labels.bounds[3] : h;
+  // One pass over the labels, run by run (a run is a row's stretch of one segment): the
+  // statistics are summed per run, and the runs, grouped by segment below, let the per-object
+  // passes visit only their own pixels, not their (in a pile, overlapping) bounding boxes.
+  struct Scratch {
+    std::vector<std::pair<int, Run>> scan_runs;  // row-major, with their labels
+    std::vector<Run> runs;                       // grouped by label, row-major within
+  };
+  thread_local Scratch scratch;  // reused between frames
+  auto& scan_runs = scratch.scan_runs;  // one thread-local lookup, not one per access
+  auto& runs = scratch.runs;
+  scan_runs.clear();
+  const float* zs = view.z.data();
   for (int v = v0; v < v1; ++v) {
     const std::int32_t* row = labels.data.data() + view.index(0, v);
-    for (int u = u0; u < u1; ++u) {
+    const float* zrow = zs + view.index(0, v);
+    for (int u = u0; u < u1;) {
       const int l = row[u];
-      if (l <= 0) continue;
-      auto& s = stats[l];
-      s.u0 = std::min(s.u0, u); s.u1 = std::max(s.u1, u);
-      s.v0 = std::min(s.v0, v); s.v1 = std::max(s.v1, v);
-      ++s.pixels;
-      const int left = u > 0 ? row[u - 1] : 0, right = u + 1 < w ? row[u + 1] : 0;
-      const int up = v > 0 ? row[u - w] : 0, down = v + 1 < h ? row[u + w] : 0;
-      const bool boundary = left != l || right != l || up != l || down != l;
-      const bool shared = (left != l && left > 0) || (right != l && right > 0) || (up != l && up > 0) ||
-                          (down != l && down > 0);
-      s.boundary += boundary;
-      s.shared += shared;
+      if (l <= 0) { ++u; continue; }
+      const int begin = u;
+      int boundary = 0, shared = 0, valid = 0;
+      for (; u < u1 && row[u] == l; ++u) {
+        const int left = u > 0 ? row[u - 1] : 0, right = u + 1 < w ? row[u + 1] : 0;
+        const int up = v > 0 ? row[u - w] : 0, down = v + 1 < h ? row[u + w] : 0;
+        boundary += left != l || right != l || up != l || down != l;
+        shared += (left != l && left > 0) || (right != l && right > 0) || (up != l && up > 0) || (down != l && down > 0);
+        valid += std::isfinite(zrow[u]);
+      }
+      auto& st = stats[l];
+      st.u0 = std::min(st.u0, begin); st.u1 = std::max(st.u1, u - 1);
+      st.v0 = std::min(st.v0, v); st.v1 = std::max(st.v1, v);
+      st.pixels += u - begin;
+      st.boundary += boundary;
+      st.shared += shared;
+      st.valid += valid;
+      ++st.runs;
+      scan_runs.emplace_back(l, Run{v, begin, u});
     }
   }
-  // Every segment's pixels as one list (row-major within a segment): the per-object passes
-  // below visit only their own pixels, not their (in a pile, overlapping) bounding boxes.
-  thread_local std::vector<std::int32_t> pixel_list;
-  thread_local std::vector<int> fill;
   {
     int total = 0;
-    for (auto& s : stats) { s.first = total; total += s.pixels; }
-    pixel_list.resize(static_cast<std::size_t>(total));
-    fill.assign(stats.size(), 0);
-    for (int v = v0; v < v1; ++v) {
-      const std::int32_t* row = labels.data.data() + view.index(0, v);
-      for (int u = u0; u < u1; ++u) {
-        const int l = row[u];
-        if (l <= 0) continue;
-        pixel_list[static_cast<std::size_t>(stats[l].first + fill[l]++)] = static_cast<std::int32_t>(view.index(u, v));
-        stats[l].valid += std::isfinite(view.z[view.index(u, v)]);
-      }
-    }
+    for (auto& st : stats) { st.first = total; total += st.runs; st.runs = 0; }
+    runs.resize(static_cast<std::size_t>(total));
+    for (const auto& [l, run] : scan_runs) runs[static_cast<std::size_t>(stats[l].first + stats[l].runs++)] = run;
   }
 
   const Eigen::Matrix3d r = view.camera_to_table.topLeftCorner<3, 3>();
@@ -124,24 +149,25 @@ std::vector<DetectedObject> objects_from_labels(const RgbdFrame& frame, const Ta
     const SegmentStats& s = stats[l];
     if (!s.seen() || s.valid < 3) continue;
     const cv::Rect box = s.box();
-    const std::int32_t* own = pixel_list.data() + s.first;
+    const Run* own = runs.data() + s.first;
     // Image-space mask and contours (the paper's pixel contours; holes via the hierarchy).
     cv::Mat seg(box.height + 2, box.width + 2, CV_8UC1, cv::Scalar(0));
     std::vector<float> heights;
     heights.reserve(static_cast<std::size_t>(s.valid));
     double volume = 0, valid_area = 0;
     float min_x = std::numeric_limits<float>::max(), max_x = -min_x, min_y = min_x, max_y = -min_x;
-    for (int p = 0; p < s.pixels; ++p) {
-      const auto i = static_cast<std::size_t>(own[p]);
-      const int u = static_cast<int>(i % static_cast<std::size_t>(w)), v = static_cast<int>(i / static_cast<std::size_t>(w));
-      seg.at<std::uint8_t>(v - box.y + 1, u - box.x + 1) = 255;
-      const float z = view.z[i];
-      if (!std::isfinite(z)) continue;
-      heights.push_back(z);
-      volume += std::max(0.0f, z) * view.pixel_area[i];
-      valid_area += view.pixel_area[i];
-      min_x = std::min(min_x, view.x[i]); max_x = std::max(max_x, view.x[i]);
-      min_y = std::min(min_y, view.y[i]); max_y = std::max(max_y, view.y[i]);
+    for (int q = 0; q < s.runs; ++q) {
+      const Run& run = own[q];
+      std::fill_n(seg.ptr<std::uint8_t>(run.v - box.y + 1) + (run.u0 - box.x + 1), run.u1 - run.u0, std::uint8_t{255});
+      for (std::size_t i = view.index(run.u0, run.v), end = view.index(run.u1, run.v); i < end; ++i) {
+        const float z = view.z[i];
+        if (!std::isfinite(z)) continue;
+        heights.push_back(z);
+        volume += std::max(0.0f, z) * view.pixel_area[i];
+        valid_area += view.pixel_area[i];
+        min_x = std::min(min_x, view.x[i]); max_x = std::max(max_x, view.x[i]);
+        min_y = std::min(min_y, view.y[i]); max_y = std::max(max_y, view.y[i]);
+      }
     }
     const double top = quantile(heights, options.top_height_quantile);
     const double mean_pixel_area = valid_area / static_cast<double>(s.valid);
@@ -162,18 +188,25 @@ std::vector<DetectedObject> objects_from_labels(const RgbdFrame& frame, const Ta
       cv::Mat grid(gh, gw, CV_8UC1, cv::Scalar(0));
       const auto inv_cell = static_cast<float>(1.0 / cell);
       const auto fx0 = static_cast<float>(x0), fy0 = static_cast<float>(y0);
-      for (int p = 0; p < s.pixels; ++p) {
-        const auto i = static_cast<std::size_t>(own[p]);
-        if (!std::isfinite(view.z[i])) continue;
-        const float half = 0.5f * std::sqrt(view.pixel_area[i]);
-        // Cells whose centre lies inside the splat square.
-        const int c0 = static_cast<int>(std::ceil((view.x[i] - half - fx0) * inv_cell - 0.5f));
-        const int c1 = static_cast<int>(std::floor((view.x[i] + half - fx0) * inv_cell - 0.5f));
-        const int r0 = static_cast<int>(std::ceil((view.y[i] - half - fy0) * inv_cell - 0.5f));
-        const int r1 = static_cast<int>(std::floor((view.y[i] + half - fy0) * inv_cell - 0.5f));
-        for (int rr = std::max(r0, 0); rr <= std::min(r1, gh - 1); ++rr) {
-          auto* g = grid.ptr<std::uint8_t>(rr);
-          for (int cc = std::max(c0, 0); cc <= std::min(c1, gw - 1); ++cc) g[cc] = 255;
+      for (int q = 0; q < s.runs; ++q) {
+        const Run& run = own[q];
+        for (std::size_t i = view.index(run.u0, run.v), end = view.index(run.u1, run.v); i < end; ++i) {
+          if (!std::isfinite(view.z[i])) continue;
+          const float half = 0.5f * std::sqrt(view.pixel_area[i]);
+          // Cells whose centre lies inside the splat square: one or two per row and column at
+          // the usual pixel and cell sizes, so the row is filled cell by cell.
+          const int c0 = std::max(ceil_to_int((view.x[i] - half - fx0) * inv_cell - 0.5f), 0);
+          const int c1 = std::min(floor_to_int((view.x[i] + half - fx0) * inv_cell - 0.5f), gw - 1);
+          const int r0 = std::max(ceil_to_int((view.y[i] - half - fy0) * inv_cell - 0.5f), 0);
+          const int r1 = std::min(floor_to_int((view.y[i] + half - fy0) * inv_cell - 0.5f), gh - 1);
+          if (c0 > c1) continue;
+          for (int rr = r0; rr <= r1; ++rr) {
+            auto* g = grid.ptr<std::uint8_t>(rr);
+            g[c0] = 255;
+            if (c1 == c0) continue;
+            g[c0 + 1] = 255;
+            for (int cc = c0 + 2; cc <= c1; ++cc) g[cc] = 255;  // rare: only wider splats call memset
+          }
         }
       }
       if (options.close_cells > 0)

@@ -40,14 +40,31 @@ cv::Mat table_colored(const RgbdFrame& frame, const TableColorModel& model) {
   return out;
 }
 
+/// m[u] = 255 where lo < zs[u] <= hi, else 0 (NaN: 0); returns whether any pixel is set.
+/// Restrict parameters and bitwise logic let the loop vectorise.
+std::uint8_t mark_height_band(const float* __restrict zs, int width, float lo, float hi, std::uint8_t* __restrict m) {
+  std::uint8_t any = 0;
+  for (int u = 0; u < width; ++u) {
+    const auto in = static_cast<std::uint8_t>((zs[u] > lo) & (zs[u] <= hi));
+    m[u] = static_cast<std::uint8_t>(0u - in);
+    any |= in;
+  }
+  return any;
+}
+
 void remove_small_components(cv::Mat& mask, int min_area) {
   if (min_area <= 1) return;
   // Plain labelling and our own area count: connectedComponentsWithStats costs about eight
   // times as much here (it also computes centroids and boxes).
-  thread_local cv::Mat labels;  // reused: no page faults per frame
+  struct Scratch {
+    cv::Mat labels;
+    std::vector<int> area;
+  };
+  thread_local Scratch scratch;  // reused: no page faults per frame
+  cv::Mat& labels = scratch.labels;
   const int n = cv::connectedComponents(mask, labels, 8, CV_32S);
-  thread_local std::vector<int> area;
-  area.assign(static_cast<std::size_t>(n), 0);
+  scratch.area.assign(static_cast<std::size_t>(n), 0);
+  int* area = scratch.area.data();  // one thread-local lookup, not one per pixel
   for (int v = 0; v < mask.rows; ++v) {
     const auto* l = labels.ptr<int>(v);
     for (int u = 0; u < mask.cols; ++u) ++area[l[u]];
@@ -95,10 +112,7 @@ void extract_object_mask(const RgbdFrame& frame, const TableView& view, const Ex
         any |= m[u];
       }
     } else {
-      for (int u = 0; u < w; ++u) {
-        m[u] = (zs[u] > lo && zs[u] <= hi) ? 255 : 0;
-        any |= m[u];
-      }
+      any = mark_height_band(zs, w, lo, hi, m);
     }
     if (!any) continue;
     int first = 0, last = w - 1;

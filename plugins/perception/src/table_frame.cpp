@@ -10,6 +10,8 @@
 #include <pcl/sample_consensus/sac_model_plane.h>
 
 #include <algorithm>
+#include <bit>
+#include <cstdint>
 #include <cmath>
 #include <string>
 #include <vector>
@@ -35,6 +37,33 @@ void check_frame(const RgbdFrame& frame) {
 }
 
 namespace {
+
+constexpr std::uint32_t kNanBits = std::bit_cast<std::uint32_t>(std::numeric_limits<float>::quiet_NaN());
+
+/// One image row of the table view (see fill_table_view). Branch-free and with restrict
+/// parameters (GCC ignores restrict on local pointers) so that the loop vectorises: every value
+/// is computed for every pixel and invalid pixels then get NaN through a bit mask (a conditional
+/// select of a computed float keeps GCC from vectorising, as the arithmetic could raise FP
+/// exceptions the source would not).
+void fill_view_row(const float* __restrict depth, const float* __restrict col_x, const float* __restrict col_y,
+                   const float* __restrict col_z, int width, float rvx, float rvy, float rvz, float tx, float ty,
+                   float tz, float inv_fxfy, float* __restrict xs, float* __restrict ys, float* __restrict zs,
+                   float* __restrict areas) {
+  for (int u = 0; u < width; ++u) {
+    const float d = depth[u];
+    // valid_depth(d) on the bits: 0 < d < inf is the bit range [1, 0x7F7FFFFF] (NaN, +-0,
+    // negatives and inf fall outside).
+    const std::uint32_t keep = 0u - static_cast<std::uint32_t>(std::bit_cast<std::uint32_t>(d) - 1u < 0x7F7FFFFFu);
+    auto or_nan = [keep](float value) {
+      return std::bit_cast<float>((std::bit_cast<std::uint32_t>(value) & keep) | (kNanBits & ~keep));
+    };
+    const float rz = col_z[u] + rvz;
+    xs[u] = or_nan(d * (col_x[u] + rvx) + tx);
+    ys[u] = or_nan(d * (col_y[u] + rvy) + ty);
+    zs[u] = or_nan(d * rz + tz);
+    areas[u] = or_nan(d * d * inv_fxfy / std::max(std::abs(rz), 1e-3f));
+  }
+}
 
 std::vector<Eigen::Vector3d> sample_points(const RgbdFrame& frame, int stride) {
   const auto& k = frame.intrinsics;
@@ -151,8 +180,7 @@ void fill_table_view(const RgbdFrame& frame, TableSource source, const PlaneFitO
   view.z.resize(n);
   view.pixel_area.resize(n);
   // p_table = d * (r.col(0) rx_u + r.col(1) ry_v + r.col(2)) + t: split into per-column and
-  // per-row terms so a pixel costs three multiply-adds. Separate float arrays and a branch-free
-  // body let the compiler vectorise the row loop.
+  // per-row terms so a pixel costs three multiply-adds.
   thread_local std::vector<float> col_x, col_y, col_z;
   col_x.resize(static_cast<std::size_t>(k.width));
   col_y.resize(static_cast<std::size_t>(k.width));
@@ -163,33 +191,18 @@ void fill_table_view(const RgbdFrame& frame, TableSource source, const PlaneFitO
     col_y[u] = static_cast<float>(c.y());
     col_z[u] = static_cast<float>(c.z());
   }
-  const Eigen::Vector3f tf = t.cast<float>();
+  const auto tx = static_cast<float>(t.x()), ty = static_cast<float>(t.y()), tz = static_cast<float>(t.z());
   // Pixel area on the plane parallel to the table through the point: z^2 / (fx fy |n.ray|),
   // with n.ray the z component of the rotated ray.
   const auto inv_fxfy = static_cast<float>(1.0 / (k.fx * k.fy));
-  constexpr float nan = std::numeric_limits<float>::quiet_NaN();
-  constexpr float inf = std::numeric_limits<float>::infinity();
+  const int width = k.width;
   for (int v = 0; v < k.height; ++v) {
     const Eigen::Vector3f rv = (r.col(1) * ((v - k.cy) / k.fy) + r.col(2)).cast<float>();
     const float rvx = rv.x(), rvy = rv.y(), rvz = rv.z();
     const std::size_t row = static_cast<std::size_t>(v) * k.width;
-    const float* depth = frame.depth.data() + row;
-    float* xs = view.x.data() + row;
-    float* ys = view.y.data() + row;
-    float* zs = view.z.data() + row;
-    float* as = view.pixel_area.data() + row;
-    const float* cx = col_x.data();
-    const float* cy = col_y.data();
-    const float* cz = col_z.data();
-    for (int u = 0; u < k.width; ++u) {
-      const float d = depth[u];
-      const bool ok = d > 0.0f && d < inf;  // valid_depth(): NaN fails both
-      const float rz = cz[u] + rvz;
-      xs[u] = ok ? d * (cx[u] + rvx) + tf.x() : nan;
-      ys[u] = ok ? d * (cy[u] + rvy) + tf.y() : nan;
-      zs[u] = ok ? d * rz + tf.z() : nan;
-      as[u] = ok ? d * d * inv_fxfy / std::max(std::abs(rz), 1e-3f) : nan;
-    }
+    fill_view_row(frame.depth.data() + row, col_x.data(), col_y.data(), col_z.data(), width, rvx, rvy, rvz, tx, ty,
+                  tz, inv_fxfy, view.x.data() + row, view.y.data() + row, view.z.data() + row,
+                  view.pixel_area.data() + row);
   }
 }
 
