@@ -603,10 +603,44 @@ TEST_CASE("the tolerant own-object test still rejects pads on a real bulge") {
                     Catch::Contains("own_object_tolerance"));
 }
 
+namespace {
+
+/// A random pile (explicit seed): boxes, discs and a ring of random size, orientation and
+/// height, dropped into a 0.3 x 0.3 m area so that many touch or overlap, contours with the
+/// segmenter's vertex spacing and noise.
+Scene random_pile(std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> u01(0, 1);
+  const auto uni = [&](double lo, double hi) { return lo + (hi - lo) * u01(rng); };
+  Scene pile;
+  for (int k = 0; k < 11; ++k) {
+    Polygon2d shape;
+    std::vector<Polygon2d> holes;
+    const int kind = k % 4;
+    if (kind == 3) {
+      const double r = uni(0.03, 0.045);
+      shape = g::bench::ellipse(r, r, 40);
+      holes.push_back(g::bench::ellipse(0.6 * r, 0.6 * r, 30, false));
+    } else if (kind == 2) {
+      shape = g::bench::ellipse(uni(0.015, 0.04), uni(0.015, 0.04), 32);
+    } else {
+      shape = g::bench::rect(uni(0.02, 0.1), uni(0.02, 0.06));
+    }
+    const double x = uni(0, 0.3), y = uni(0, 0.3), deg = uni(0, 180);
+    DetectedObject o;
+    o.id = k + 1;
+    o.polygon_m = g::bench::densify(g::bench::place(shape, x, y, deg), 0.005, 0.0005, rng);
+    for (const auto& h : holes) o.holes_m.push_back(g::bench::densify(g::bench::place(h, x, y, deg), 0.005, 0.0005, rng));
+    o.top_height_m = uni(0.02, 0.08);
+    pile.objects.push_back(std::move(o));
+  }
+  return pile;
+}
+
+}  // namespace
+
 TEST_CASE("the optimised interference ranking equals the straightforward one on seeded random piles") {
-  // Random piles (explicit seeds): boxes, discs and a ring of random size, orientation and
-  // height, dropped into a 0.3 x 0.3 m area so that many touch or overlap, contours with the
-  // segmenter's vertex spacing and noise. The public ranker (envelope-culled CGAL segment
+  // Random piles (random_pile). The public ranker (envelope-culled CGAL segment
   // distances, GEOS for overlaps and penetration) must give the reference's scores
   // (GEOS for every candidate pad and object) to rounding: both take the minimum over the same
   // segment pairs, computed by two libraries in double precision, so they differ by a few
@@ -614,31 +648,7 @@ TEST_CASE("the optimised interference ranking equals the straightforward one on 
   // sampling scale. Matrix and order must be identical.
   for (const std::uint64_t seed : {1u, 2u, 3u, 4u, 5u}) {
     INFO("seed " << seed);
-    std::mt19937_64 rng(seed);
-    std::uniform_real_distribution<double> u01(0, 1);
-    const auto uni = [&](double lo, double hi) { return lo + (hi - lo) * u01(rng); };
-    Scene pile;
-    for (int k = 0; k < 11; ++k) {
-      Polygon2d shape;
-      std::vector<Polygon2d> holes;
-      const int kind = k % 4;
-      if (kind == 3) {
-        const double r = uni(0.03, 0.045);
-        shape = g::bench::ellipse(r, r, 40);
-        holes.push_back(g::bench::ellipse(0.6 * r, 0.6 * r, 30, false));
-      } else if (kind == 2) {
-        shape = g::bench::ellipse(uni(0.015, 0.04), uni(0.015, 0.04), 32);
-      } else {
-        shape = g::bench::rect(uni(0.02, 0.1), uni(0.02, 0.06));
-      }
-      const double x = uni(0, 0.3), y = uni(0, 0.3), deg = uni(0, 180);
-      DetectedObject o;
-      o.id = k + 1;
-      o.polygon_m = g::bench::densify(g::bench::place(shape, x, y, deg), 0.005, 0.0005, rng);
-      for (const auto& h : holes) o.holes_m.push_back(g::bench::densify(g::bench::place(h, x, y, deg), 0.005, 0.0005, rng));
-      o.top_height_m = uni(0.02, 0.08);
-      pile.objects.push_back(std::move(o));
-    }
+    const Scene pile = random_pile(seed);
     auto fast = sample_all(pile);
     g::apply_stroke_filter(pile.gripper, fast);
     g::apply_finger_collision_filter(pile, fast);
@@ -758,4 +768,85 @@ TEST_CASE("penetration depth into a repaired self-crossing contour (GEOSClipByRe
   CHECK(slow[0].interference_score < -1.0 / 64);
   CHECK(slow[0].interference_score >= -0.25);
   CHECK(std::abs(fast[0].interference_score - slow[0].interference_score) <= 1e-12);
+}
+
+TEST_CASE("the optimised finger-collision filter rejects what the straightforward one rejects, for the same reasons") {
+  // The public filter decides most pads by envelopes and CGAL point-in-polygon tests where
+  // those are exact, on the frame's cached geometry; the reference asks GEOS for every
+  // candidate pad and object. Rejections are discrete: they must be identical.
+  std::vector<Scene> piles{g::bench::pile_scene()};
+  for (const std::uint64_t seed : {1u, 2u, 3u, 4u, 5u}) piles.push_back(random_pile(seed));
+  for (std::size_t p = 0; p < piles.size(); ++p) {
+    for (const bool own : {false, true}) {
+      for (const double tolerance : {0.0, 0.001, 0.003}) {
+        INFO("pile " << p << ", include_own_object " << own << ", own_object_tolerance " << tolerance);
+        const g::FingerCollisionOptions options{.include_own_object = own, .own_object_tolerance = tolerance};
+        auto fast = sample_all(piles[p]);
+        g::apply_stroke_filter(piles[p].gripper, fast);
+        auto slow = fast;
+        const int a = g::apply_finger_collision_filter(piles[p], fast, options);
+        const int b = g::detail::apply_finger_collision_filter_reference(piles[p], slow, options);
+        CHECK(a == b);
+        CHECK(a > 0);
+        int mismatched = 0;
+        for (std::size_t i = 0; i < fast.size(); ++i) mismatched += fast[i].rejected_reason != slow[i].rejected_reason;
+        CHECK(mismatched == 0);
+        g::rank_by_interference(piles[p], fast);  // frees the frame's geometry, as in a plan
+      }
+    }
+  }
+}
+
+TEST_CASE("the frame geometry is built once per scene, shared by the filter and the ranker, and rebuilt for a new scene") {
+  Scene scene = g::bench::pile_scene();
+  const g::FingerCollisionOptions options{.include_own_object = true};
+  const auto plan_once = [&](const Scene& s, std::vector<GraspHypothesis>& h) {
+    h = sample_all(s);
+    g::apply_stroke_filter(s.gripper, h);
+    g::apply_finger_collision_filter(s, h, options);
+    return g::rank_by_interference(s, h);
+  };
+  const auto reference = [&](const Scene& s, std::vector<GraspHypothesis>& h) {
+    h = sample_all(s);
+    g::apply_stroke_filter(s.gripper, h);
+    g::detail::apply_finger_collision_filter_reference(s, h, options);
+    return g::detail::rank_by_interference_reference(s, h);
+  };
+  const auto same = [](const std::vector<GraspHypothesis>& a, const std::vector<GraspHypothesis>& b) {
+    REQUIRE(a.size() == b.size());
+    int mismatched = 0;
+    for (std::size_t i = 0; i < a.size(); ++i) {
+      const double x = a[i].interference_score, y = b[i].interference_score;
+      mismatched += a[i].rejected_reason != b[i].rejected_reason ||
+                    (std::isnan(x) ? !std::isnan(y) : !(std::abs(x - y) <= 1e-12));
+    }
+    return mismatched;
+  };
+  std::vector<GraspHypothesis> fast, slow;
+  const int before = g::detail::scene_geometry_builds();
+  plan_once(scene, fast);
+  CHECK(g::detail::scene_geometry_builds() == before + 1);  // the ranker reused the filter's
+  reference(scene, slow);
+  CHECK(g::detail::scene_geometry_builds() == before + 1);  // the reference paths build their own
+  CHECK(same(fast, slow) == 0);
+
+  // Filter on one scene, rank a changed one: the ranker must not see the filter's geometry.
+  std::vector<GraspHypothesis> h = sample_all(scene);
+  g::apply_finger_collision_filter(scene, h, options);
+  CHECK(g::detail::scene_geometry_builds() == before + 2);
+  Scene moved = scene;
+  for (auto& v : moved.objects[3].polygon_m) v.x() += 0.01;
+  moved.objects[5].top_height_m += 0.01;
+  std::vector<GraspHypothesis> moved_fast = sample_all(moved), moved_slow = moved_fast;
+  const ObjectRanking a = g::rank_by_interference(moved, moved_fast);
+  const ObjectRanking b = g::detail::rank_by_interference_reference(moved, moved_slow);
+  CHECK(g::detail::scene_geometry_builds() == before + 3);
+  CHECK(same(moved_fast, moved_slow) == 0);
+  CHECK(a.interference == b.interference);
+  CHECK(a.order == b.order);
+
+  // A whole plan on the changed scene equals the reference there too.
+  plan_once(moved, fast);
+  reference(moved, slow);
+  CHECK(same(fast, slow) == 0);
 }

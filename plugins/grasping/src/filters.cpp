@@ -1,7 +1,8 @@
 // §4.3 filters: stroke, finger collision with neighbours, reachability, friction cone.
-#include "geos_util.hpp"
+#include "scene_geometry.hpp"
 
 #include <pilegrasp/grasping/grasping.hpp>
+#include <pilegrasp/grasping/reference.hpp>
 #include <pilegrasp/planner.hpp>
 #include <pilegrasp/status.hpp>
 
@@ -28,6 +29,20 @@ std::string degrees(double rad) {
 }
 
 Eigen::Vector2d closing_direction(const GraspHypothesis& g) { return {std::cos(g.yaw_rad), std::sin(g.yaw_rad)}; }
+
+double checked_own_tolerance(const FingerCollisionOptions& options) {
+  const double t = options.own_object_tolerance;
+  if (!(t >= 0) || !std::isfinite(t))
+    throw InputError("finger_collision: own_object_tolerance must be finite and >= 0, is " + std::to_string(t));
+  return t;
+}
+
+// The depth itself is the interference ranker's business (it scores these too); computing it
+// here would double the cost of every collision.
+std::string collision_reason(int finger, bool own_object, int object_id) {
+  return "finger_collision: finger " + std::to_string(finger + 1) + " overlaps " +
+         (own_object ? std::string("its own object ") : std::string("object ")) + std::to_string(object_id);
+}
 
 }  // namespace
 
@@ -76,15 +91,67 @@ FingerPads finger_pads(const GraspHypothesis& grasp, const GripperDescription& g
 
 int apply_finger_collision_filter(const Scene& scene, std::vector<GraspHypothesis>& hypotheses,
                                   const FingerCollisionOptions& options) {
+  const double own_tolerance = checked_own_tolerance(options);
+  // The frame's geometry, shared with the interference ranker (built once per scene).
+  const std::shared_ptr<detail::SceneGeometry> geometry = detail::scene_geometry(scene);
+  const detail::Geos& geos = geometry->geos();
+  const detail::SceneShapes& shapes = geometry->shapes();
+  const double reach = detail::pad_reach(scene.gripper);
+  // The own-object test's material is the polygon eroded by the tolerance (GEOS round buffer):
+  // see the reference path. Without a tolerance it is the polygon itself.
+  const detail::SceneGeometry::Cores* cores =
+      options.include_own_object && own_tolerance > 0 ? &geometry->cores(own_tolerance) : nullptr;
+  // Per object, the objects a pad of its grasps can touch at all: a pad point is within
+  // `reach` of the contact, so farther objects need no query.
+  std::vector<std::vector<std::size_t>> candidates(shapes.shapes.size());
+  for (std::size_t i = 0; i < shapes.shapes.size(); ++i)
+    for (std::size_t j = 0; j < shapes.shapes.size(); ++j)
+      if (i == j ? options.include_own_object : shapes.gap[i][j] <= reach) candidates[i].push_back(j);
+  double frame_yaw = kNaN, c = 1, s = 0;
+  int rejected = 0;
+  for (auto& g : hypotheses) {
+    if (g.rejected()) continue;
+    const std::size_t row = shapes.row(g.object_id, "finger_collision", g.index_in_object);
+    if (candidates[row].empty()) continue;
+    if (!(g.yaw_rad == frame_yaw)) {  // hypotheses come in runs of one direction
+      c = std::cos(g.yaw_rad);
+      s = std::sin(g.yaw_rad);
+      frame_yaw = g.yaw_rad;
+    }
+    const detail::PadCorners pads = detail::pad_corners(g, scene.gripper);
+    const double bottom_z = g.approach_height_m;
+    for (int f = 0; f < 2 && !g.rejected(); ++f) {
+      detail::GeometryPtr pad;  // built only when the envelopes leave the answer to GEOS
+      const detail::PadFootprint footprint = detail::pad_footprint(pads[static_cast<std::size_t>(f)], c, s);
+      for (const std::size_t j : candidates[row]) {
+        const detail::ObjectShape& object = shapes.shapes[j];
+        if (!(object.top_height > bottom_z)) continue;  // the pad passes above it
+        if (detail::Bounds::gap(footprint.table, object.bounds) > 0) continue;
+        const detail::ObjectShape* material = &object;
+        const detail::ObjectSegments* segments = &geometry->segments()[j];
+        if (j == row && cores) {
+          if (!cores->shapes[j]) continue;  // nothing of the object lies deeper than the tolerance
+          material = &*cores->shapes[j];
+          segments = &cores->segments[j];
+        }
+        if (!detail::pad_overlaps(geos, footprint, *material, *segments, pad)) continue;
+        g.rejected_reason = collision_reason(f, j == row, object.id);
+        ++rejected;
+        break;
+      }
+    }
+  }
+  return rejected;
+}
+
+int detail::apply_finger_collision_filter_reference(const Scene& scene, std::vector<GraspHypothesis>& hypotheses,
+                                                    const FingerCollisionOptions& options) {
   detail::Geos geos;
   const detail::SceneShapes shapes = detail::make_scene_shapes(geos, scene);
   const double reach = detail::pad_reach(scene.gripper);
   // Per object, the objects a pad of its grasps can touch at all: a pad point is within
   // `reach` of the contact, so farther objects need no GEOS query.
-  const double own_tolerance = options.own_object_tolerance;
-  if (!(own_tolerance >= 0) || !std::isfinite(own_tolerance))
-    throw InputError("finger_collision: own_object_tolerance must be finite and >= 0, is " +
-                     std::to_string(own_tolerance));
+  const double own_tolerance = checked_own_tolerance(options);
   // The grasped object's own material, for the own-object test: its polygon eroded by the
   // tolerance (GEOS round buffer), so that contour detail shallower than the tolerance (the
   // segmentation's staircase along straight sides, mask noise) does not count as a bulge the
@@ -129,10 +196,7 @@ int apply_finger_collision_filter(const Scene& scene, std::vector<GraspHypothesi
         }
         if (!pad) pad = detail::pad_geometry(geos, pads[static_cast<std::size_t>(f)]);
         if (!geos.intersects(material, pad.get())) continue;
-        // The depth itself is the interference ranker's business (it scores these too);
-        // computing it here would double the cost of every collision.
-        g.rejected_reason = "finger_collision: finger " + std::to_string(f + 1) + " overlaps " +
-                            (j == row ? std::string("its own object ") : std::string("object ")) + std::to_string(s.id);
+        g.rejected_reason = collision_reason(f, j == row, s.id);
         ++rejected;
         break;
       }

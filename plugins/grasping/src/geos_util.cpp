@@ -148,6 +148,14 @@ ObjectShape make_object_shape(const Geos& geos, const DetectedObject& object) {
     // Contours traced from masks can touch themselves; repair rather than mis-answer.
     shape.polygon = geos.own(GEOSMakeValid_r(geos.handle(), shape.polygon.get()), "GEOSMakeValid");
   }
+  return shape_of_valid_polygon(geos, object.id, object.top_height_m, std::move(shape.polygon));
+}
+
+ObjectShape shape_of_valid_polygon(const Geos& geos, int id, double top_height, GeometryPtr polygon) {
+  ObjectShape shape;
+  shape.id = id;
+  shape.top_height = top_height;
+  shape.polygon = std::move(polygon);
   shape.prepared = geos.prepare(shape.polygon.get());
   shape.boundary = geos.own(GEOSBoundary_r(geos.handle(), shape.polygon.get()), "GEOSBoundary");
   shape.prepared_boundary = geos.prepare(shape.boundary.get());

@@ -108,6 +108,8 @@ struct ObjectShape {
 };
 
 ObjectShape make_object_shape(const Geos& geos, const DetectedObject& object);
+/// The same from a polygon that is valid already (e.g. a GEOS buffer's result).
+ObjectShape shape_of_valid_polygon(const Geos& geos, int id, double top_height, GeometryPtr polygon);
 
 /// Every object of a scene prepared once, with lower bounds on the distances between them.
 struct SceneShapes {

@@ -1,8 +1,6 @@
 // §4.3 / Fig. 4: interference matrix, hypothesis interference scores and global scores.
-#include "geos_util.hpp"
+#include "scene_geometry.hpp"
 
-#include <CGAL/Simple_cartesian.h>
-#include <CGAL/Polygon_2_algorithms.h>
 #include <CGAL/squared_distance_2.h>
 
 #include <pilegrasp/grasping/grasping.hpp>
@@ -26,116 +24,13 @@ double object_distance(const DetectedObject& a, const DetectedObject& b) {
 
 namespace {
 
-// Plain double arithmetic: the distances are only asked between a pad and an object GEOS says
-// are apart (no crossing decision near degeneracy), and the kernel needs no -frounding-math.
-using Kernel = CGAL::Simple_cartesian<double>;
-
-/// Slack on every envelope lower bound before it prunes an exact query: the grasp-frame
-/// envelopes are rotated coordinates (a few ulps of 0.5 m off), the exact distances are taken
-/// in the table frame; 1e-12 m is ~1e4 times that rounding, so no pair that could attain the
-/// minimum is ever skipped.
-constexpr double kBoundSlack = 1e-12;
-
-/// An object's boundary segments (CGAL, table frame) in chunk order: chunk c owns segments
-/// [first[c], first[c + 1]).
-struct ObjectSegments {
-  std::vector<Kernel::Segment_2> segments;
-  std::vector<std::size_t> first;
-  /// The (valid) boundary's rings, open (CGAL's point-in-polygon wants no closing duplicate).
-  std::vector<std::vector<Kernel::Point_2>> rings;
-};
-
-ObjectSegments object_segments(const detail::ObjectShape& shape) {
-  ObjectSegments out;
-  for (const auto& chunk : shape.chunks) {
-    out.first.push_back(out.segments.size());
-    for (std::size_t k = 0; k + 1 < chunk.vertices.size(); ++k)
-      out.segments.emplace_back(Kernel::Point_2(chunk.vertices[k].x(), chunk.vertices[k].y()),
-                                Kernel::Point_2(chunk.vertices[k + 1].x(), chunk.vertices[k + 1].y()));
-  }
-  out.first.push_back(out.segments.size());
-  for (const auto& ring : shape.rings) {
-    auto& r = out.rings.emplace_back();
-    for (std::size_t k = 0; k + 1 < ring.size(); ++k) r.emplace_back(ring[k].x(), ring[k].y());
-  }
-  return out;
-}
-
-/// Inside or on the boundary of the object (a valid (multi)polygon: its rings do not cross, so
-/// a point is in its material when it lies inside an odd number of rings).
-bool in_material(const ObjectSegments& object, const Kernel::Point_2& p) {
-  bool inside = false;
-  for (const auto& ring : object.rings) {
-    if (ring.size() < 3) continue;
-    const CGAL::Bounded_side side = CGAL::bounded_side_2(ring.begin(), ring.end(), p, Kernel());
-    if (side == CGAL::ON_BOUNDARY) return true;
-    if (side == CGAL::ON_BOUNDED_SIDE) inside = !inside;
-  }
-  return inside;
-}
-
-/// Envelopes in one grasp direction's frame (x along the closing direction), where a pad is
-/// exactly its envelope, so envelope gaps are tight lower bounds (rotation keeps distances).
-struct GraspFrame {
-  double c = 1, s = 0;
-  std::vector<detail::Bounds> objects;                ///< [object]
-  std::vector<std::vector<detail::Bounds>> chunks;    ///< [object][chunk]
-  std::vector<std::vector<detail::Bounds>> segments;  ///< [object][segment], ObjectSegments order
-  std::vector<std::vector<Eigen::Vector2d>> starts;   ///< [object][segment]: its first vertex, grasp frame
-  std::vector<std::vector<detail::Bounds>> groups;    ///< [object][group]: envelope of kGroupChunks consecutive chunks
-  [[nodiscard]] Eigen::Vector2d local(const Eigen::Vector2d& p) const {
-    return {p.x() * c + p.y() * s, -p.x() * s + p.y() * c};
-  }
-};
-
-/// Chunks per group: a second envelope level, so that the search skips far runs of an object's
-/// boundary with one gap instead of one per chunk.
-constexpr std::size_t kGroupChunks = 4;
-
-GraspFrame make_grasp_frame(const detail::SceneShapes& shapes, double yaw) {
-  GraspFrame f;
-  f.c = std::cos(yaw);
-  f.s = std::sin(yaw);
-  f.objects.reserve(shapes.shapes.size());
-  f.chunks.reserve(shapes.shapes.size());
-  f.segments.reserve(shapes.shapes.size());
-  f.starts.reserve(shapes.shapes.size());
-  for (const auto& shape : shapes.shapes) {
-    detail::Bounds all{INFINITY, INFINITY, -INFINITY, -INFINITY};
-    auto& chunk_bounds = f.chunks.emplace_back();
-    auto& segment_bounds = f.segments.emplace_back();
-    auto& starts = f.starts.emplace_back();
-    chunk_bounds.reserve(shape.chunks.size());
-    segment_bounds.reserve(detail::kChunkSegments * shape.chunks.size());
-    starts.reserve(detail::kChunkSegments * shape.chunks.size());
-    for (const auto& chunk : shape.chunks) {
-      detail::Bounds cb{INFINITY, INFINITY, -INFINITY, -INFINITY};
-      Eigen::Vector2d prev = f.local(chunk.vertices.front());
-      for (std::size_t k = 1; k < chunk.vertices.size(); ++k) {
-        const Eigen::Vector2d next = f.local(chunk.vertices[k]);
-        const detail::Bounds sb{std::min(prev.x(), next.x()), std::min(prev.y(), next.y()),
-                                std::max(prev.x(), next.x()), std::max(prev.y(), next.y())};
-        segment_bounds.push_back(sb);
-        starts.push_back(prev);
-        cb = {std::min(cb.xmin, sb.xmin), std::min(cb.ymin, sb.ymin), std::max(cb.xmax, sb.xmax), std::max(cb.ymax, sb.ymax)};
-        prev = next;
-      }
-      chunk_bounds.push_back(cb);
-      all = {std::min(all.xmin, cb.xmin), std::min(all.ymin, cb.ymin), std::max(all.xmax, cb.xmax), std::max(all.ymax, cb.ymax)};
-    }
-    f.objects.push_back(all);
-    auto& groups = f.groups.emplace_back();
-    for (std::size_t c = 0; c < chunk_bounds.size(); c += kGroupChunks) {
-      detail::Bounds gb{INFINITY, INFINITY, -INFINITY, -INFINITY};
-      for (std::size_t e = c; e < std::min(chunk_bounds.size(), c + kGroupChunks); ++e) {
-        const detail::Bounds& cb = chunk_bounds[e];
-        gb = {std::min(gb.xmin, cb.xmin), std::min(gb.ymin, cb.ymin), std::max(gb.xmax, cb.xmax), std::max(gb.ymax, cb.ymax)};
-      }
-      groups.push_back(gb);
-    }
-  }
-  return f;
-}
+using detail::gap2;
+using detail::GraspFrame;
+using detail::Kernel;
+using detail::kBoundSlack;
+using detail::kGroupChunks;
+using detail::ObjectSegments;
+using detail::point_gap2;
 
 /// One pad prepared for the search: its sides as CGAL segments (table frame, in the order of
 /// GEOS's closed outline) and the envelopes of pad and sides in the grasp frame.
@@ -169,13 +64,6 @@ PadQuery make_pad_query(const std::array<Eigen::Vector2d, 4>& corners, const Gra
     if (mid_y(k) > mid_y(q.top)) q.top = k;
   }
   return q;
-}
-
-/// Squared envelope gap (Bounds::gap without its square root: the hot loop compares squares).
-[[gnu::always_inline]] inline double gap2(const detail::Bounds& a, const detail::Bounds& b) {
-  const double dx = std::max(0.0, std::max(a.xmin - b.xmax, b.xmin - a.xmax));
-  const double dy = std::max(0.0, std::max(a.ymin - b.ymax, b.ymin - a.ymax));
-  return dx * dx + dy * dy;
 }
 
 /// The best score of a pad so far and the squared envelope gap from which a query cannot
@@ -234,13 +122,6 @@ void visit_segment(const PadQuery& pad, const ObjectSegments& object, const deta
   }
 }
 
-/// Squared distance from a point to an envelope (0 inside): a lower bound for anything in it.
-[[gnu::always_inline]] inline double point_gap2(const Eigen::Vector2d& p, const detail::Bounds& b) {
-  const double dx = std::max(0.0, std::max(b.xmin - p.x(), p.x() - b.xmax));
-  const double dy = std::max(0.0, std::max(b.ymin - p.y(), p.y() - b.ymax));
-  return dx * dx + dy * dy;
-}
-
 /// Penetration depth of a pad into object `j`, which GEOS says it overlaps: the quantity
 /// PadDistance::signed_distance takes from GEOS's clip (the deepest vertex of pad ∩ object),
 /// from the two kinds of vertex that region has besides points on the pad's sides (depth 0):
@@ -250,16 +131,21 @@ void visit_segment(const PadQuery& pad, const ObjectSegments& object, const deta
 double penetration_depth(const PadQuery& pad, const std::array<Eigen::Vector2d, 4>& corners, const ObjectSegments& object,
                          const GraspFrame& frame, std::size_t j) {
   const detail::Bounds& box = pad.local;
-  const auto& chunk_bounds = frame.chunks[j];
-  const auto& segment_bounds = frame.segments[j];
-  const auto& starts = frame.starts[j];
+  const detail::ShapeFrame& shape = frame.shapes[j];
+  const auto chunks_of = [&](std::size_t group) {
+    return std::make_pair(group * kGroupChunks, std::min(shape.chunks.size(), (group + 1) * kGroupChunks));
+  };
   double depth = 0.0;
-  for (std::size_t c = 0; c < chunk_bounds.size(); ++c) {
-    if (gap2(box, chunk_bounds[c]) > 0) continue;
-    for (std::size_t k = object.first[c]; k < object.first[c + 1]; ++k) {
-      const Eigen::Vector2d& v = starts[k];  // every ring vertex starts one segment
-      if (v.x() < box.xmin || v.x() > box.xmax || v.y() < box.ymin || v.y() > box.ymax) continue;
-      depth = std::max(depth, std::min({v.x() - box.xmin, box.xmax - v.x(), v.y() - box.ymin, box.ymax - v.y()}));
+  for (std::size_t group = 0; group < shape.groups.size(); ++group) {
+    if (gap2(box, shape.groups[group]) > 0) continue;
+    const auto [c_begin, c_end] = chunks_of(group);
+    for (std::size_t c = c_begin; c < c_end; ++c) {
+      if (gap2(box, shape.chunks[c]) > 0) continue;
+      for (std::size_t k = object.first[c]; k < object.first[c + 1]; ++k) {
+        const Eigen::Vector2d& v = shape.starts[k];  // every ring vertex starts one segment
+        if (v.x() < box.xmin || v.x() > box.xmax || v.y() < box.ymin || v.y() > box.ymax) continue;
+        depth = std::max(depth, std::min({v.x() - box.xmin, box.xmax - v.x(), v.y() - box.ymin, box.ymax - v.y()}));
+      }
     }
   }
   for (std::size_t corner = 0; corner < 4; ++corner) {
@@ -267,11 +153,15 @@ double penetration_depth(const PadQuery& pad, const std::array<Eigen::Vector2d, 
     if (!in_material(object, p)) continue;
     const Eigen::Vector2d& local = pad.corners_local[corner];
     double nearest2 = INFINITY;
-    for (std::size_t c = 0; c < chunk_bounds.size(); ++c) {
-      if (point_gap2(local, chunk_bounds[c]) > nearest2) continue;
-      for (std::size_t k = object.first[c]; k < object.first[c + 1]; ++k)
-        if (!(point_gap2(local, segment_bounds[k]) > nearest2))
-          nearest2 = std::min(nearest2, CGAL::squared_distance(p, object.segments[k]));
+    for (std::size_t group = 0; group < shape.groups.size(); ++group) {
+      if (point_gap2(local, shape.groups[group]) > nearest2) continue;
+      const auto [c_begin, c_end] = chunks_of(group);
+      for (std::size_t c = c_begin; c < c_end; ++c) {
+        if (point_gap2(local, shape.chunks[c]) > nearest2) continue;
+        for (std::size_t k = object.first[c]; k < object.first[c + 1]; ++k)
+          if (!(point_gap2(local, shape.segments[k]) > nearest2))
+            nearest2 = std::min(nearest2, CGAL::squared_distance(p, object.segments[k]));
+      }
     }
     depth = std::max(depth, std::sqrt(nearest2));
   }
@@ -289,8 +179,11 @@ ObjectRanking rank(const Scene& scene, std::vector<GraspHypothesis>& hypotheses,
   const GripperDescription& gripper = scene.gripper;
   if (!(gripper.interference_distance >= 0))
     throw InputError("interference: gripper.interference_distance must be >= 0");
-  detail::Geos geos;
-  const detail::SceneShapes shapes = detail::make_scene_shapes(geos, scene);
+  // The frame's geometry, shared with the finger-collision filter; the reference builds its own.
+  const std::shared_ptr<detail::SceneGeometry> geometry =
+      reference ? std::make_shared<detail::SceneGeometry>(scene) : detail::scene_geometry(scene);
+  const detail::Geos& geos = geometry->geos();
+  const detail::SceneShapes& shapes = geometry->shapes();
   const std::size_t n = shapes.shapes.size();
   const double reach = detail::pad_reach(gripper);
   const double cap = options.max_clearance_score;
@@ -305,12 +198,7 @@ ObjectRanking rank(const Scene& scene, std::vector<GraspHypothesis>& hypotheses,
     std::stable_sort(by_gap[i].begin(), by_gap[i].end(),
                      [&](std::size_t a, std::size_t b) { return shapes.gap[i][a] < shapes.gap[i][b]; });
   }
-  std::vector<ObjectSegments> segments;
-  if (!reference) {
-    segments.reserve(n);
-    for (const auto& shape : shapes.shapes) segments.push_back(object_segments(shape));
-  }
-  std::map<double, GraspFrame> frames;  // one per sampled direction, built on first use
+  const std::vector<ObjectSegments>& segments = geometry->segments();
   const GraspFrame* frame = nullptr;
   double frame_yaw = kNaN;
 
@@ -352,9 +240,7 @@ ObjectRanking rank(const Scene& scene, std::vector<GraspHypothesis>& hypotheses,
     const double bottom_z = g.approach_height_m;
     const detail::PadCorners pads = detail::pad_corners(g, gripper);
     if (!reference && !(g.yaw_rad == frame_yaw)) {
-      auto it = frames.find(g.yaw_rad);
-      if (it == frames.end()) it = frames.emplace(g.yaw_rad, make_grasp_frame(shapes, g.yaw_rad)).first;
-      frame = &it->second;
+      frame = &geometry->frame(g.yaw_rad);
       frame_yaw = g.yaw_rad;
     }
     for (const auto& corners : pads) {
@@ -389,7 +275,7 @@ ObjectRanking rank(const Scene& scene, std::vector<GraspHypothesis>& hypotheses,
       const bool seeded = memo.object != SIZE_MAX && memo.row == row && memo.yaw == g.yaw_rad &&
                           shapes.shapes[memo.object].top_height > bottom_z;
       if (seeded)
-        visit_segment(query, segments[memo.object], frame->segments[memo.object][memo.segment], memo.object, memo.segment,
+        visit_segment(query, segments[memo.object], frame->shapes[memo.object].segments[memo.segment], memo.object, memo.segment,
                       pad_best);
       near_objects.clear();
       for (const std::size_t j : by_gap[row]) {
@@ -398,7 +284,7 @@ ObjectRanking rank(const Scene& scene, std::vector<GraspHypothesis>& hypotheses,
         if (apart_by > 0 && apart_by >= pad_best.value) break;
         if (!(s.top_height > bottom_z)) continue;
         const double table_gap2 = gap2(pad_bounds, s.bounds);
-        const double grasp_gap2 = gap2(query.local, frame->objects[j]);
+        const double grasp_gap2 = gap2(query.local, frame->shapes[j].all);
         const double larger = std::max(table_gap2, grasp_gap2);
         // A positive table-frame gap is exact (envelopes from the same coordinates), so only
         // table_gap == 0 can mean an overlap; a grasp-frame gap within the slack may be rounding.
@@ -413,8 +299,8 @@ ObjectRanking rank(const Scene& scene, std::vector<GraspHypothesis>& hypotheses,
       bool overlapping = false;
       for (const Candidate& o : near_objects) {
         if (o.gap != 0) continue;
-        if (!pad) pad = detail::pad_geometry(geos, corners);
-        if (geos.intersects(shapes.shapes[o.index].prepared.get(), pad.get())) {
+        const detail::PadFootprint footprint{&corners, pad_bounds, frame->c, frame->s, query.corners_local, query.local};
+        if (detail::pad_overlaps(geos, footprint, shapes.shapes[o.index], segments[o.index], pad)) {
           best = std::min(best, -penetration_depth(query, corners, segments[o.index], *frame, o.index));
           overlapping = true;
         }
@@ -433,7 +319,7 @@ ObjectRanking rank(const Scene& scene, std::vector<GraspHypothesis>& hypotheses,
       std::size_t seed_object = memo.object, seed_segment = memo.segment;
       if (!seeded) {
         seed_object = near_objects.front().index;
-        const auto& chunk_bounds = frame->chunks[seed_object];
+        const auto& chunk_bounds = frame->shapes[seed_object].chunks;
         std::size_t nearest_chunk = 0;
         double nearest = INFINITY;
         for (std::size_t c = 0; c < chunk_bounds.size(); ++c) {
@@ -444,18 +330,18 @@ ObjectRanking rank(const Scene& scene, std::vector<GraspHypothesis>& hypotheses,
         seed_segment = object.first[nearest_chunk];
         nearest = INFINITY;
         for (std::size_t k = object.first[nearest_chunk]; k < object.first[nearest_chunk + 1]; ++k) {
-          const double d2 = gap2(query.local, frame->segments[seed_object][k]);
+          const double d2 = gap2(query.local, frame->shapes[seed_object].segments[k]);
           if (d2 < nearest) nearest = d2, seed_segment = k;
         }
-        visit_segment(query, object, frame->segments[seed_object][seed_segment], seed_object, seed_segment, pad_best);
+        visit_segment(query, object, frame->shapes[seed_object].segments[seed_segment], seed_object, seed_segment, pad_best);
       }
       near_segments.clear();
       for (const Candidate& o : near_objects) {
         if (pad_best.pruned(o.gap)) break;
         const std::size_t j = o.index;
-        const auto& chunk_bounds = frame->chunks[j];
-        const auto& segment_bounds = frame->segments[j];
-        const auto& group_bounds = frame->groups[j];
+        const auto& chunk_bounds = frame->shapes[j].chunks;
+        const auto& segment_bounds = frame->shapes[j].segments;
+        const auto& group_bounds = frame->shapes[j].groups;
         const ObjectSegments& object = segments[j];
         for (std::size_t group = 0; group < group_bounds.size(); ++group) {
           if (pad_best.pruned(gap2(query.local, group_bounds[group]))) continue;
@@ -473,7 +359,7 @@ ObjectRanking rank(const Scene& scene, std::vector<GraspHypothesis>& hypotheses,
                 [](const SegmentCandidate& a, const SegmentCandidate& b) { return a.gap < b.gap; });
       for (const SegmentCandidate& q : near_segments) {
         if (pad_best.pruned(q.gap)) break;
-        visit_segment(query, segments[q.object], frame->segments[q.object][q.segment], q.object, q.segment, pad_best);
+        visit_segment(query, segments[q.object], frame->shapes[q.object].segments[q.segment], q.object, q.segment, pad_best);
       }
       best = pad_best.value;
       if (pad_best.object != SIZE_MAX) memo = {row, g.yaw_rad, pad_best.object, pad_best.segment};
@@ -514,6 +400,7 @@ ObjectRanking rank(const Scene& scene, std::vector<GraspHypothesis>& hypotheses,
     return sa > sb;
   });
   for (std::size_t r : rows) ranking.order.push_back(scene.objects[r].id);
+  if (!reference) detail::release_scene_geometry();  // the last user in a plan
   return ranking;
 }
 

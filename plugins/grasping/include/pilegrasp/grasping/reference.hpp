@@ -12,4 +12,15 @@ namespace pilegrasp::grasping::detail {
 ObjectRanking rank_by_interference_reference(const Scene& scene, std::vector<GraspHypothesis>& hypotheses,
                                              const InterferenceOptions& options = {});
 
+/// apply_finger_collision_filter with one GEOS prepared intersects per candidate pad and object
+/// and its own scene shapes, as first written. The public function decides most pads by
+/// envelopes and CGAL point-in-polygon tests where those are exact, on the per-frame cached
+/// geometry, and must reject the same hypotheses with the same reasons.
+int apply_finger_collision_filter_reference(const Scene& scene, std::vector<GraspHypothesis>& hypotheses,
+                                            const FingerCollisionOptions& options = {});
+
+/// How many times this thread built a frame's shared geometry (the finger-collision filter and
+/// the interference ranker share one per scene): for the cache's tests.
+int scene_geometry_builds();
+
 }  // namespace pilegrasp::grasping::detail

@@ -1,0 +1,219 @@
+#include "scene_geometry.hpp"
+
+#include <CGAL/Polygon_2_algorithms.h>
+
+#include <pilegrasp/grasping/reference.hpp>
+
+#include <algorithm>
+#include <cmath>
+
+namespace pilegrasp::grasping::detail {
+
+ObjectSegments object_segments(const ObjectShape& shape) {
+  ObjectSegments out;
+  for (const auto& chunk : shape.chunks) {
+    out.first.push_back(out.segments.size());
+    for (std::size_t k = 0; k + 1 < chunk.vertices.size(); ++k) {
+      const Eigen::Vector2d& a = chunk.vertices[k];
+      const Eigen::Vector2d& b = chunk.vertices[k + 1];
+      out.segments.emplace_back(Kernel::Point_2(a.x(), a.y()), Kernel::Point_2(b.x(), b.y()));
+      out.boxes.push_back({std::min(a.x(), b.x()), std::min(a.y(), b.y()), std::max(a.x(), b.x()), std::max(a.y(), b.y())});
+    }
+  }
+  out.first.push_back(out.segments.size());
+  for (const auto& ring : shape.rings) {
+    auto& r = out.rings.emplace_back();
+    for (std::size_t k = 0; k + 1 < ring.size(); ++k) r.emplace_back(ring[k].x(), ring[k].y());
+    out.ring_bounds.push_back(Bounds::of(ring));
+  }
+  return out;
+}
+
+bool in_material(const ObjectSegments& shape, const Kernel::Point_2& p) {
+  bool inside = false;
+  for (std::size_t r = 0; r < shape.rings.size(); ++r) {
+    const auto& ring = shape.rings[r];
+    const Bounds& b = shape.ring_bounds[r];
+    // Outside the ring's envelope CGAL would answer "outside" from coordinate comparisons alone.
+    if (ring.size() < 3 || p.x() < b.xmin || p.x() > b.xmax || p.y() < b.ymin || p.y() > b.ymax) continue;
+    const CGAL::Bounded_side side = CGAL::bounded_side_2(ring.begin(), ring.end(), p, Kernel());
+    if (side == CGAL::ON_BOUNDARY) return true;
+    if (side == CGAL::ON_BOUNDED_SIDE) inside = !inside;
+  }
+  return inside;
+}
+
+namespace {
+
+Bounds merge(const Bounds& a, const Bounds& b) {
+  return {std::min(a.xmin, b.xmin), std::min(a.ymin, b.ymin), std::max(a.xmax, b.xmax), std::max(a.ymax, b.ymax)};
+}
+
+constexpr Bounds kEmptyBounds{INFINITY, INFINITY, -INFINITY, -INFINITY};
+
+ShapeFrame make_shape_frame(const ObjectShape& shape, const GraspFrame& f) {
+  ShapeFrame out;
+  out.all = kEmptyBounds;
+  out.chunks.reserve(shape.chunks.size());
+  out.segments.reserve(kChunkSegments * shape.chunks.size());
+  out.starts.reserve(kChunkSegments * shape.chunks.size());
+  for (const auto& chunk : shape.chunks) {
+    Bounds cb = kEmptyBounds;
+    Eigen::Vector2d prev = f.local(chunk.vertices.front());
+    for (std::size_t k = 1; k < chunk.vertices.size(); ++k) {
+      const Eigen::Vector2d next = f.local(chunk.vertices[k]);
+      const Bounds sb{std::min(prev.x(), next.x()), std::min(prev.y(), next.y()), std::max(prev.x(), next.x()),
+                      std::max(prev.y(), next.y())};
+      out.segments.push_back(sb);
+      out.starts.push_back(prev);
+      cb = merge(cb, sb);
+      prev = next;
+    }
+    out.chunks.push_back(cb);
+    out.all = merge(out.all, cb);
+  }
+  for (std::size_t c = 0; c < out.chunks.size(); c += kGroupChunks) {
+    Bounds gb = kEmptyBounds;
+    for (std::size_t e = c; e < std::min(out.chunks.size(), c + kGroupChunks); ++e) gb = merge(gb, out.chunks[e]);
+    out.groups.push_back(gb);
+  }
+  return out;
+}
+
+GraspFrame rotation(double yaw) {
+  GraspFrame f;
+  f.c = std::cos(yaw);
+  f.s = std::sin(yaw);
+  return f;
+}
+
+thread_local int builds_on_this_thread = 0;
+
+}  // namespace
+
+PadFootprint pad_footprint(const std::array<Eigen::Vector2d, 4>& corners, double c, double s) {
+  PadFootprint p;
+  p.corners = &corners;
+  p.table = Bounds::of(corners);
+  p.c = c;
+  p.s = s;
+  for (std::size_t k = 0; k < 4; ++k) p.corners_local[k] = {corners[k].x() * c + corners[k].y() * s, -corners[k].x() * s + corners[k].y() * c};
+  p.local = Bounds::of(p.corners_local);
+  return p;
+}
+
+bool pad_overlaps(const Geos& geos, const PadFootprint& pad, const ObjectShape& shape, const ObjectSegments& segments,
+                  GeometryPtr& pad_geometry_cache) {
+  if (Bounds::gap(pad.table, shape.bounds) > 0) return false;
+  constexpr double slack2 = kBoundSlack * kBoundSlack;
+  const Bounds& box = pad.local;
+  const Bounds inner{box.xmin + kBoundSlack, box.ymin + kBoundSlack, box.xmax - kBoundSlack, box.ymax - kBoundSlack};
+  const auto local = [&](const Kernel::Point_2& p) {
+    return Eigen::Vector2d(p.x() * pad.c + p.y() * pad.s, -p.x() * pad.s + p.y() * pad.c);
+  };
+  // Boundary segments whose envelope comes within the slack of the pad: only these can meet it.
+  // Culled by table-frame envelopes (exact: disjoint envelopes cannot touch), then by the
+  // segment's grasp-frame envelope, where the pad is its own. Few per pad, so a small fixed
+  // buffer; more than that goes straight to GEOS.
+  constexpr std::size_t kMaxNear = 64;
+  std::array<Bounds, kMaxNear> near;
+  std::size_t n_near = 0;
+  bool too_many = false;
+  for (std::size_t c = 0; c < shape.chunks.size(); ++c) {
+    if (gap2(pad.table, shape.chunks[c].bounds) > 0) continue;
+    for (std::size_t k = segments.first[c]; k < segments.first[c + 1]; ++k) {
+      if (gap2(pad.table, segments.boxes[k]) > 0) continue;
+      const Eigen::Vector2d a = local(segments.segments[k].source()), b = local(segments.segments[k].target());
+      const Bounds sb{std::min(a.x(), b.x()), std::min(a.y(), b.y()), std::max(a.x(), b.x()), std::max(a.y(), b.y())};
+      if (gap2(box, sb) > slack2) continue;
+      // A vertex deeper than the slack inside the pad: they overlap (GEOS agrees; rounding
+      // moves the rotated vertex by ~1e-16 m). Every ring vertex starts a segment, and a vertex
+      // inside the pad puts that segment's envelope on the pad's.
+      if (a.x() > inner.xmin && a.x() < inner.xmax && a.y() > inner.ymin && a.y() < inner.ymax) return true;
+      if (n_near < kMaxNear) near[n_near++] = sb;
+      else too_many = true;
+    }
+  }
+  // A corner farther than the slack from every segment's envelope: CGAL's point-in-polygon
+  // answers exactly there (coordinate comparisons, or orientations of magnitude >= the slack
+  // times the edge length), and with no segment near the pad the corner's answer is the pad's.
+  if (!too_many) {
+    for (std::size_t corner = 0; corner < 4; ++corner) {
+      const Eigen::Vector2d& corner_local = pad.corners_local[corner];
+      bool clear = true;
+      for (std::size_t i = 0; i < n_near && clear; ++i) clear = point_gap2(corner_local, near[i]) > slack2;
+      if (!clear) continue;
+      const Eigen::Vector2d& c = (*pad.corners)[corner];
+      if (in_material(segments, Kernel::Point_2(c.x(), c.y()))) return true;
+      if (n_near == 0) return false;  // boundaries apart and the pad outside: no overlap
+    }
+  }
+  if (!pad_geometry_cache) pad_geometry_cache = pad_geometry(geos, *pad.corners);
+  return geos.intersects(shape.prepared.get(), pad_geometry_cache.get());
+}
+
+SceneGeometry::SceneGeometry(const Scene& scene) : shapes_(make_scene_shapes(geos_, scene)) {
+  key_.reserve(scene.objects.size());
+  for (const auto& o : scene.objects) key_.push_back({o.id, o.top_height_m, o.polygon_m, o.holes_m});
+  segments_.reserve(shapes_.shapes.size());
+  for (const auto& shape : shapes_.shapes) segments_.push_back(object_segments(shape));
+}
+
+bool SceneGeometry::built_from(const Scene& scene) const {
+  if (scene.objects.size() != key_.size()) return false;
+  for (std::size_t i = 0; i < key_.size(); ++i) {
+    const DetectedObject& o = scene.objects[i];
+    const ObjectKey& k = key_[i];
+    // Bitwise equality of the inputs (NaN never matches, so such a scene is rebuilt and rejected).
+    if (o.id != k.id || !(o.top_height_m == k.top_height) || o.polygon_m != k.outer || o.holes_m != k.holes) return false;
+  }
+  return true;
+}
+
+const GraspFrame& SceneGeometry::frame(double yaw) {
+  auto it = frames_.find(yaw);
+  if (it != frames_.end()) return it->second;
+  GraspFrame f = rotation(yaw);
+  f.shapes.reserve(shapes_.shapes.size());
+  for (const auto& shape : shapes_.shapes) f.shapes.push_back(make_shape_frame(shape, f));
+  return frames_.emplace(yaw, std::move(f)).first->second;
+}
+
+const SceneGeometry::Cores& SceneGeometry::cores(double tolerance) {
+  auto it = cores_.find(tolerance);
+  if (it != cores_.end()) return it->second;
+  Cores cores;
+  cores.shapes.resize(shapes_.shapes.size());
+  cores.segments.resize(shapes_.shapes.size());
+  for (std::size_t i = 0; i < shapes_.shapes.size(); ++i) {
+    const ObjectShape& full = shapes_.shapes[i];
+    GeometryPtr core = geos_.own(GEOSBuffer_r(geos_.handle(), full.polygon.get(), -tolerance, 8), "GEOSBuffer");
+    const char empty = GEOSisEmpty_r(geos_.handle(), core.get());
+    if (empty == 2) geos_.fail("GEOSisEmpty");
+    if (empty) continue;
+    cores.shapes[i].emplace(shape_of_valid_polygon(geos_, full.id, full.top_height, std::move(core)));
+    cores.segments[i] = object_segments(*cores.shapes[i]);
+  }
+  return cores_.emplace(tolerance, std::move(cores)).first->second;
+}
+
+namespace {
+// One slot per thread: GEOS prepared geometries build their indexes lazily and are not to be
+// shared between threads; the filter and the ranker of one plan run on the same thread.
+thread_local std::shared_ptr<SceneGeometry> last;
+}  // namespace
+
+std::shared_ptr<SceneGeometry> scene_geometry(const Scene& scene) {
+  if (!last || !last->built_from(scene)) {
+    last.reset();  // free the previous frame's geometry before building the next
+    last = std::make_shared<SceneGeometry>(scene);
+    ++builds_on_this_thread;
+  }
+  return last;
+}
+
+void release_scene_geometry() { last.reset(); }
+
+int scene_geometry_builds() { return builds_on_this_thread; }
+
+}  // namespace pilegrasp::grasping::detail
