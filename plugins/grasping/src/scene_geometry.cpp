@@ -1,6 +1,7 @@
 #include "scene_geometry.hpp"
 
 #include <CGAL/Polygon_2_algorithms.h>
+#include <CGAL/squared_distance_2.h>
 
 #include <pilegrasp/grasping/reference.hpp>
 
@@ -8,6 +9,12 @@
 #include <cmath>
 
 namespace pilegrasp::grasping::detail {
+
+namespace {
+Bounds merge(const Bounds& a, const Bounds& b) {
+  return {std::min(a.xmin, b.xmin), std::min(a.ymin, b.ymin), std::max(a.xmax, b.xmax), std::max(a.ymax, b.ymax)};
+}
+}  // namespace
 
 ObjectSegments object_segments(const ObjectShape& shape) {
   ObjectSegments out;
@@ -21,6 +28,11 @@ ObjectSegments object_segments(const ObjectShape& shape) {
     }
   }
   out.first.push_back(out.segments.size());
+  for (std::size_t c = 0; c < shape.chunks.size(); c += kGroupChunks) {
+    Bounds gb = shape.chunks[c].bounds;
+    for (std::size_t e = c + 1; e < std::min(shape.chunks.size(), c + kGroupChunks); ++e) gb = merge(gb, shape.chunks[e].bounds);
+    out.group_boxes.push_back(gb);
+  }
   for (const auto& ring : shape.rings) {
     auto& r = out.rings.emplace_back();
     for (std::size_t k = 0; k + 1 < ring.size(); ++k) r.emplace_back(ring[k].x(), ring[k].y());
@@ -45,9 +57,6 @@ bool in_material(const ObjectSegments& shape, const Kernel::Point_2& p) {
 
 namespace {
 
-Bounds merge(const Bounds& a, const Bounds& b) {
-  return {std::min(a.xmin, b.xmin), std::min(a.ymin, b.ymin), std::max(a.xmax, b.xmax), std::max(a.ymax, b.ymax)};
-}
 
 constexpr Bounds kEmptyBounds{INFINITY, INFINITY, -INFINITY, -INFINITY};
 
@@ -116,10 +125,18 @@ bool pad_overlaps(const Geos& geos, const PadFootprint& pad, const ObjectShape& 
   // segment's grasp-frame envelope, where the pad is its own. Few per pad, so a small fixed
   // buffer; more than that goes straight to GEOS.
   constexpr std::size_t kMaxNear = 64;
-  std::array<Bounds, kMaxNear> near;
+  struct Near {
+    Bounds local;   ///< grasp-frame envelope
+    std::size_t k;  ///< segment index
+  };
+  std::array<Near, kMaxNear> near;
   std::size_t n_near = 0;
   bool too_many = false;
   for (std::size_t c = 0; c < shape.chunks.size(); ++c) {
+    if (c % kGroupChunks == 0 && gap2(pad.table, segments.group_boxes[c / kGroupChunks]) > 0) {
+      c += kGroupChunks - 1;
+      continue;
+    }
     if (gap2(pad.table, shape.chunks[c].bounds) > 0) continue;
     for (std::size_t k = segments.first[c]; k < segments.first[c + 1]; ++k) {
       if (gap2(pad.table, segments.boxes[k]) > 0) continue;
@@ -130,21 +147,26 @@ bool pad_overlaps(const Geos& geos, const PadFootprint& pad, const ObjectShape& 
       // moves the rotated vertex by ~1e-16 m). Every ring vertex starts a segment, and a vertex
       // inside the pad puts that segment's envelope on the pad's.
       if (a.x() > inner.xmin && a.x() < inner.xmax && a.y() > inner.ymin && a.y() < inner.ymax) return true;
-      if (n_near < kMaxNear) near[n_near++] = sb;
+      if (n_near < kMaxNear) near[n_near++] = {sb, k};
       else too_many = true;
     }
   }
-  // A corner farther than the slack from every segment's envelope: CGAL's point-in-polygon
-  // answers exactly there (coordinate comparisons, or orientations of magnitude >= the slack
-  // times the edge length), and with no segment near the pad the corner's answer is the pad's.
+  // A corner farther than the slack from every boundary segment: CGAL's point-in-polygon
+  // answers exactly there (coordinate comparisons, or, for an edge whose envelope holds the
+  // point and so whose nearest point to it is not an end, an orientation of magnitude >= the
+  // slack times the edge length), and with no segment near the pad the corner's answer is the
+  // pad's. The segments not near the pad are farther than the slack from all of it.
   if (!too_many) {
     for (std::size_t corner = 0; corner < 4; ++corner) {
       const Eigen::Vector2d& corner_local = pad.corners_local[corner];
-      bool clear = true;
-      for (std::size_t i = 0; i < n_near && clear; ++i) clear = point_gap2(corner_local, near[i]) > slack2;
-      if (!clear) continue;
       const Eigen::Vector2d& c = (*pad.corners)[corner];
-      if (in_material(segments, Kernel::Point_2(c.x(), c.y()))) return true;
+      const Kernel::Point_2 p(c.x(), c.y());
+      bool clear = true;
+      for (std::size_t i = 0; i < n_near && clear; ++i)
+        clear = point_gap2(corner_local, near[i].local) > slack2 ||
+                CGAL::squared_distance(p, segments.segments[near[i].k]) > 4 * slack2;
+      if (!clear) continue;
+      if (in_material(segments, p)) return true;
       if (n_near == 0) return false;  // boundaries apart and the pad outside: no overlap
     }
   }

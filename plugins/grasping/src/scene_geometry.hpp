@@ -25,12 +25,17 @@ using Kernel = CGAL::Simple_cartesian<double>;
 /// 1e-12 m is ~1e4 times that rounding.
 inline constexpr double kBoundSlack = 1e-12;
 
+/// Chunks per group: a second envelope level, so that searches skip far runs of a boundary
+/// with one gap instead of one per chunk.
+inline constexpr std::size_t kGroupChunks = 4;
+
 /// A shape's boundary segments (CGAL, table frame) in chunk order: chunk c owns segments
 /// [first[c], first[c + 1]).
 struct ObjectSegments {
   std::vector<Kernel::Segment_2> segments;
   std::vector<Bounds> boxes;  ///< [segment] table-frame envelope
   std::vector<std::size_t> first;
+  std::vector<Bounds> group_boxes;  ///< [group] table-frame envelope of kGroupChunks consecutive chunks
   /// The (valid) boundary's rings, open (CGAL's point-in-polygon wants no closing duplicate).
   std::vector<std::vector<Kernel::Point_2>> rings;
   std::vector<Bounds> ring_bounds;  ///< [ring] envelope: a point outside it is outside the ring
@@ -40,10 +45,6 @@ ObjectSegments object_segments(const ObjectShape& shape);
 /// Inside or on the boundary of the shape (a valid (multi)polygon: its rings do not cross, so a
 /// point is in its material when it lies inside an odd number of rings). CGAL point-in-polygon.
 bool in_material(const ObjectSegments& shape, const Kernel::Point_2& p);
-
-/// Chunks per group: a second envelope level, so that searches skip far runs of a boundary
-/// with one gap instead of one per chunk.
-inline constexpr std::size_t kGroupChunks = 4;
 
 /// One shape's envelopes in a grasp direction's frame (x along the closing direction), where a
 /// pad is exactly its envelope, so envelope gaps are tight lower bounds (rotation keeps distances).
