@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cmath>
 #include <numeric>
+#include <utility>
 
 namespace pilegrasp::perception {
 
@@ -27,11 +28,17 @@ struct Vec3 {
 /// frame. The per-pixel arrays cover the mask's bounding rectangle plus a border of `pad`
 /// pixels that are never points, so neighbour and stencil reads need no bounds checks.
 struct ClusterWorkspace {
-  std::vector<std::uint8_t> valid, step;
+  std::vector<std::uint8_t> flags;  // kPoint | kNormal | kFrontier
+  std::vector<std::uint8_t> step;
   std::vector<std::uint8_t> edge;  // the rectangle without the border (an OpenCV image)
   std::vector<Vec3> normals;
-  std::vector<std::int32_t> parent, size, label, queue;
+  std::vector<std::int32_t> parent, size, id, label;
+  std::vector<std::pair<std::int32_t, std::int32_t>> queue;  // (padded, frame) index
 };
+
+constexpr std::uint8_t kPoint = 1;     // a mask pixel with valid depth
+constexpr std::uint8_t kNormal = 2;    // a point with a surface normal
+constexpr std::uint8_t kFrontier = 4;  // next to a point that is in no seed cluster
 
 /// Resizes `v` to `n` elements, every one `value`, reusing its capacity.
 template <class T>
@@ -83,16 +90,17 @@ void depth_clusters(const RgbdFrame& frame, const TableView& view, const Mask& o
   auto link_tolerance = [&](std::ptrdiff_t i) { return tol + tol_slope * depth[i]; };
 
   // Mask pixels with valid depth are points (table frame: distances are the same as in the
-  // camera frame); pixels without depth never join.
-  refill<std::uint8_t>(ws.valid, np, 0);
-  std::uint8_t* valid = ws.valid.data();
+  // camera frame); pixels without depth never join. The border is never a point.
+  refill<std::uint8_t>(ws.flags, np, 0);
+  std::uint8_t* flags = ws.flags.data();
   const int mask_dx = roi.x - object_mask.roi_x, mask_dy = roi.y - object_mask.roi_y;
   for (int v = 0; v < rh; ++v) {
     const std::uint8_t* m = object_mask.data.data() + static_cast<std::size_t>(v + mask_dy) * object_mask.roi_width + mask_dx;
     const float* d = depth + in_frame(0, v);
-    std::uint8_t* out_row = valid + padded(0, v);
-    for (int u = 0; u < rw; ++u) out_row[u] = m[u] && valid_depth(d[u]);
+    std::uint8_t* out_row = flags + padded(0, v);
+    for (int u = 0; u < rw; ++u) out_row[u] = m[u] && valid_depth(d[u]) ? kPoint : 0;
   }
+  auto is_point = [&](std::ptrdiff_t j) { return (flags[j] & kPoint) != 0; };
 
   refill<std::uint8_t>(ws.edge, static_cast<std::size_t>(rw) * rh, 0);
   std::uint8_t* edge = ws.edge.data();
@@ -103,22 +111,15 @@ void depth_clusters(const RgbdFrame& frame, const TableView& view, const Mask& o
                       static_cast<float>(view.camera_to_table(2, 3))};
     const auto f = static_cast<float>(0.5 * (frame.intrinsics.fx + frame.intrinsics.fy));
     const auto radius_px = static_cast<float>(options.normal_radius) * f;
-    // Stencil length per point, once (both passes below use it).
-    ws.step.resize(np);
+    ws.step.resize(np);  // stencil length per point, read only at points
     std::uint8_t* step = ws.step.data();
-    for (int v = 0; v < rh; ++v) {
-      const std::ptrdiff_t j0 = padded(0, v), i0 = in_frame(0, v);
-      for (int u = 0; u < rw; ++u)
-        if (valid[j0 + u])
-          step[j0 + u] = static_cast<std::uint8_t>(std::clamp(static_cast<int>(std::lround(radius_px / depth[i0 + u])), 1, kMaxStep));
-    }
-    ws.normals.resize(np);  // read only where `valid`, so only those are written
-    Vec3* nrm_of = ws.normals.data();
+    ws.normals.resize(np);  // read only where kNormal is set
+    Vec3* normal = ws.normals.data();
     // Difference along a direction over k pixels (offsets dj, di): central when both sides
     // continue the surface.
     auto difference = [&](std::ptrdiff_t j, std::ptrdiff_t i, std::ptrdiff_t dj, std::ptrdiff_t di, float limit, Vec3& d) {
       const Vec3 p = point(i);
-      bool fwd = valid[j + dj], bwd = valid[j - dj];
+      bool fwd = is_point(j + dj), bwd = is_point(j - dj);
       Vec3 a{}, b{};
       if (fwd) { a = point(i + di) - p; fwd = a.norm2() < limit * limit; }
       if (bwd) { b = p - point(i - di); bwd = b.norm2() < limit * limit; }
@@ -132,9 +133,9 @@ void depth_clusters(const RgbdFrame& frame, const TableView& view, const Mask& o
       const std::ptrdiff_t j0 = padded(0, v), i0 = in_frame(0, v);
       for (int u = 0; u < rw; ++u) {
         const std::ptrdiff_t j = j0 + u, i = i0 + u;
-        if (!valid[j]) continue;
-        nrm_of[j] = Vec3{0.0f, 0.0f, 0.0f};
-        const int k = step[j];
+        if (!is_point(j)) continue;
+        const int k = std::clamp(static_cast<int>(std::lround(radius_px / depth[i])), 1, kMaxStep);
+        step[j] = static_cast<std::uint8_t>(k);
         const float limit = static_cast<float>(k) * link_tolerance(i);
         Vec3 du{}, dv{};
         if (!difference(j, i, k, k, limit, du) || !difference(j, i, k * s, k * static_cast<std::ptrdiff_t>(w), limit, dv)) continue;
@@ -142,7 +143,8 @@ void depth_clusters(const RgbdFrame& frame, const TableView& view, const Mask& o
         const float len2 = nrm.norm2();
         if (!(len2 > 0)) continue;
         const float sign = (nrm.dot(camera - point(i)) >= 0 ? 1.0f : -1.0f) / std::sqrt(len2);
-        nrm_of[j] = Vec3{sign * nrm.x, sign * nrm.y, sign * nrm.z};
+        normal[j] = Vec3{sign * nrm.x, sign * nrm.y, sign * nrm.z};
+        if (normal[j].nonzero()) flags[j] |= kNormal;
       }
     }
     const auto cos_crease = static_cast<float>(std::cos(options.crease_angle_deg * M_PI / 180.0));
@@ -157,23 +159,20 @@ void depth_clusters(const RgbdFrame& frame, const TableView& view, const Mask& o
       std::uint8_t* edge_row = edge + static_cast<std::size_t>(v) * rw;
       for (int u = 0; u < rw; ++u) {
         const std::ptrdiff_t j = j0 + u, i = i0 + u;
-        if (!valid[j]) continue;
+        if (!is_point(j)) continue;
         const int k = step[j];
-        bool is_edge = false;
         for (int q = 0; q < 4; ++q) {
           // Normals k pixels to either side: a concave turn sharper than the crease angle is
           // where two surfaces of different objects meet (LCCP-style convexity test).
           const std::ptrdiff_t ja = j - k * dir_j[q], jb = j + k * dir_j[q];
-          if (!valid[ja] || !valid[jb]) continue;
-          const Vec3 na = nrm_of[ja], nb = nrm_of[jb];
-          if (!na.nonzero() || !nb.nonzero()) continue;
+          if (!(flags[ja] & flags[jb] & kNormal)) continue;
+          const Vec3 na = normal[ja], nb = normal[jb];
           if (na.dot(nb) >= cos_crease) continue;
           const Vec3 pa = point(i - k * dir_i[q]), pb = point(i + k * dir_i[q]);
           const float span = 2.0f * static_cast<float>(k) * link_tolerance(i);
           if ((pa - pb).norm2() > span * span) continue;  // a depth step, not a crease
-          if ((na - nb).dot(pa - pb) < 0) { is_edge = true; break; }
+          if ((na - nb).dot(pa - pb) < 0) { edge_row[u] = 255; break; }
         }
-        edge_row[u] = is_edge ? 255 : 0;
       }
     }
   }
@@ -202,15 +201,16 @@ void depth_clusters(const RgbdFrame& frame, const TableView& view, const Mask& o
     cv::dilate(edges, edges, cv::Mat());
   }
 
-  // Union-find over the non-edge points: 8-neighbours closer than the tolerance join. The
-  // tolerance is the one of the pixel first in scan order.
+  // Union-find over the non-edge points: 8-neighbours closer than the tolerance join (the
+  // tolerance of the pixel first in scan order). A parent always precedes its child in scan
+  // order (unions hang the later root under the earlier one).
   refill<std::int32_t>(ws.parent, np, -1);  // -1: not a point (or an edge pixel, assigned later)
   std::int32_t* parent = ws.parent.data();
   for (int v = 0; v < rh; ++v) {
     const std::ptrdiff_t j0 = padded(0, v);
     const std::uint8_t* edge_row = edge + static_cast<std::size_t>(v) * rw;
     for (int u = 0; u < rw; ++u)
-      if (valid[j0 + u] && !edge_row[u]) parent[j0 + u] = static_cast<std::int32_t>(j0 + u);
+      if (is_point(j0 + u) && !edge_row[u]) parent[j0 + u] = static_cast<std::int32_t>(j0 + u);
   }
   auto root = [&](std::int32_t x) {
     while (parent[x] != x) x = parent[x] = parent[parent[x]];
@@ -235,76 +235,83 @@ void depth_clusters(const RgbdFrame& frame, const TableView& view, const Mask& o
       }
     }
   }
-  // Component sizes at the roots (a root is its component's first pixel in scan order).
-  ws.size.resize(np);
+  // Flattening in scan order (each parent is final before its children) and component sizes
+  // at the roots; the root is its component's first pixel in scan order.
+  ws.size.resize(np);  // written and read at roots only
   std::int32_t* size = ws.size.data();
   for (int v = 0; v < rh; ++v) {
     const std::ptrdiff_t j0 = padded(0, v);
-    for (int u = 0; u < rw; ++u)
-      if (parent[j0 + u] == j0 + u) size[j0 + u] = 0;
-  }
-  for (int v = 0; v < rh; ++v) {
-    const std::ptrdiff_t j0 = padded(0, v);
-    for (int u = 0; u < rw; ++u)
-      if (parent[j0 + u] >= 0) ++size[root(static_cast<std::int32_t>(j0 + u))];
+    for (int u = 0; u < rw; ++u) {
+      const std::ptrdiff_t j = j0 + u;
+      if (parent[j] < 0) continue;
+      if (parent[j] == j) size[j] = 1;
+      else ++size[parent[j] = parent[parent[j]]];
+    }
   }
 
   // Seeds: clusters of at least min_points (before growth, a quarter of it when edges were cut
   // out, since the edge bands take pixels from every cluster). Then edge pixels and smaller
   // fragments join the seed they touch in 3-D first (breadth-first, so each pixel goes to the
-  // nearest seed along the surface). A seed's number replaces its size at the root (as -id).
+  // nearest seed along the surface). Only seed pixels next to such a point can grow (the
+  // others would be taken from the queue without effect), so only they are queued, in scan
+  // order as all seed pixels would be.
   const int seed_points = any_edges ? std::max(1, options.min_points / 4) : options.min_points;
-  ws.label.resize(np);  // read only where `valid`, so only those are written
+  ws.label.resize(np);  // read only at points, so only those are written
   std::int32_t* label = ws.label.data();
-  ws.queue.clear();
-  int next = 0;
+  std::vector<int> count(1, 0);  // pixels per seed number, grown ones included
+  ws.id.resize(np);  // seed number, written and read at the roots of seeds only
+  std::int32_t* id = ws.id.data();
+  const std::ptrdiff_t nb_j[8] = {1, -1, s, -s, s + 1, -s - 1, -s + 1, s - 1};
+  const std::ptrdiff_t nb_i[8] = {1, -1, w, -w, w + 1, -w - 1, -w + 1, w - 1};
   for (int v = 0; v < rh; ++v) {
     const std::ptrdiff_t j0 = padded(0, v);
     for (int u = 0; u < rw; ++u) {
       const std::ptrdiff_t j = j0 + u;
-      if (!valid[j]) continue;
-      label[j] = 0;
-      if (parent[j] < 0) continue;
-      std::int32_t& r = size[root(static_cast<std::int32_t>(j))];
-      if (r >= 0 && r < seed_points) continue;
-      if (r >= 0) r = -(++next);
-      label[j] = -r;
-      if (any_edges) ws.queue.push_back(static_cast<std::int32_t>(j));
+      if (!is_point(j)) continue;
+      const std::int32_t r = parent[j];
+      if (r >= 0 && size[r] >= seed_points) {
+        if (r == j) {
+          id[r] = static_cast<std::int32_t>(count.size());
+          count.push_back(size[r]);
+        }
+        label[j] = id[r];
+      } else {
+        label[j] = 0;
+        if (any_edges)
+          for (const std::ptrdiff_t d : nb_j) flags[j + d] |= kFrontier;
+      }
     }
   }
-  // Queue entries are padded indices; the frame index follows from the row.
-  auto frame_index = [&](std::ptrdiff_t j) {
-    const std::ptrdiff_t v = j / s - pad, u = j % s - pad;
-    return in_frame(static_cast<int>(u), static_cast<int>(v));
-  };
-  const std::ptrdiff_t nb_j[8] = {1, -1, s, -s, s + 1, -s - 1, -s + 1, s - 1};
-  const std::ptrdiff_t nb_i[8] = {1, -1, w, -w, w + 1, -w - 1, -w + 1, w - 1};
-  for (std::size_t head = 0; head < ws.queue.size(); ++head) {
-    const std::ptrdiff_t j = ws.queue[head];
-    std::ptrdiff_t i = -1;  // computed on the first neighbour that needs it
+  auto& queue = ws.queue;
+  queue.clear();
+  if (any_edges)
+    for (int v = 0; v < rh; ++v) {
+      const std::ptrdiff_t j0 = padded(0, v), i0 = in_frame(0, v);
+      for (int u = 0; u < rw; ++u) {
+        const std::ptrdiff_t j = j0 + u;
+        if ((flags[j] & (kPoint | kFrontier)) == (kPoint | kFrontier) && label[j] != 0)
+          queue.emplace_back(static_cast<std::int32_t>(j), static_cast<std::int32_t>(i0 + u));
+      }
+    }
+  for (std::size_t head = 0; head < queue.size(); ++head) {
+    const auto [j, i] = queue[head];
     for (int q = 0; q < 8; ++q) {
       const std::ptrdiff_t b = j + nb_j[q];
-      if (!valid[b] || label[b] != 0) continue;
-      if (i < 0) i = frame_index(j);
-      if (!close(i, i + nb_i[q])) continue;
+      if (!is_point(b) || label[b] != 0 || !close(i, i + nb_i[q])) continue;
       label[b] = label[j];
-      ws.queue.push_back(static_cast<std::int32_t>(b));
+      ++count[static_cast<std::size_t>(label[b])];
+      queue.emplace_back(static_cast<std::int32_t>(b), static_cast<std::int32_t>(i + nb_i[q]));
     }
   }
   // Final size filter on the grown clusters and renumbering 1..N.
-  std::vector<int> count(static_cast<std::size_t>(next) + 1, 0), renumber(static_cast<std::size_t>(next) + 1, 0);
-  for (int v = 0; v < rh; ++v) {
-    const std::ptrdiff_t j0 = padded(0, v);
-    for (int u = 0; u < rw; ++u)
-      if (valid[j0 + u]) ++count[label[j0 + u]];
-  }
+  std::vector<int> renumber(count.size(), 0);
   int kept = 0;
-  for (int l = 1; l <= next; ++l) if (count[l] >= options.min_points) renumber[l] = ++kept;
+  for (std::size_t l = 1; l < count.size(); ++l) if (count[l] >= options.min_points) renumber[l] = ++kept;
   for (int v = 0; v < rh; ++v) {
     const std::ptrdiff_t j0 = padded(0, v);
     std::int32_t* dst = out.data.data() + in_frame(0, v);
     for (int u = 0; u < rw; ++u)
-      if (valid[j0 + u] && label[j0 + u]) dst[u] = renumber[label[j0 + u]];
+      if (is_point(j0 + u) && label[j0 + u]) dst[u] = renumber[static_cast<std::size_t>(label[j0 + u])];
   }
   out.count = kept;
 }

@@ -193,19 +193,26 @@ std::vector<DetectedObject> objects_from_labels(const RgbdFrame& frame, const Ta
         for (std::size_t i = view.index(run.u0, run.v), end = view.index(run.u1, run.v); i < end; ++i) {
           if (!std::isfinite(view.z[i])) continue;
           const float half = 0.5f * std::sqrt(view.pixel_area[i]);
-          // Cells whose centre lies inside the splat square: one or two per row and column at
-          // the usual pixel and cell sizes, so the row is filled cell by cell.
+          // Cells whose centre lies inside the splat square.
           const int c0 = std::max(ceil_to_int((view.x[i] - half - fx0) * inv_cell - 0.5f), 0);
           const int c1 = std::min(floor_to_int((view.x[i] + half - fx0) * inv_cell - 0.5f), gw - 1);
           const int r0 = std::max(ceil_to_int((view.y[i] - half - fy0) * inv_cell - 0.5f), 0);
           const int r1 = std::min(floor_to_int((view.y[i] + half - fy0) * inv_cell - 0.5f), gh - 1);
-          if (c0 > c1) continue;
+          const int extra_c = c1 - c0, extra_r = r1 - r0;
+          if (static_cast<unsigned>(extra_c) <= 1u && static_cast<unsigned>(extra_r) <= 1u && c0 + 1 < gw && r0 + 1 < gh) {
+            // The usual case at the default pixel and cell sizes: one or two cells each way,
+            // written without branches (a 2x2 block where absent cells get "| 0").
+            std::uint8_t* g = grid.ptr<std::uint8_t>(r0) + c0;
+            const auto more_c = static_cast<std::uint8_t>(-extra_c), more_r = static_cast<std::uint8_t>(-extra_r);
+            g[0] = 255;
+            g[1] |= more_c;
+            g[grid.step] |= more_r;
+            g[grid.step + 1] |= static_cast<std::uint8_t>(more_r & more_c);
+            continue;
+          }
           for (int rr = r0; rr <= r1; ++rr) {
             auto* g = grid.ptr<std::uint8_t>(rr);
-            g[c0] = 255;
-            if (c1 == c0) continue;
-            g[c0 + 1] = 255;
-            for (int cc = c0 + 2; cc <= c1; ++cc) g[cc] = 255;  // rare: only wider splats call memset
+            for (int cc = c0; cc <= c1; ++cc) g[cc] = 255;
           }
         }
       }

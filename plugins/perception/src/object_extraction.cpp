@@ -69,6 +69,8 @@ void remove_small_components(cv::Mat& mask, int min_area) {
     const auto* l = labels.ptr<int>(v);
     for (int u = 0; u < mask.cols; ++u) ++area[l[u]];
   }
+  // Label 0 is the background (already 0 in the mask).
+  if (std::none_of(area + 1, area + n, [&](int a) { return a < min_area; })) return;
   for (int v = 0; v < mask.rows; ++v) {
     const auto* l = labels.ptr<int>(v);
     auto* m = mask.ptr<std::uint8_t>(v);
