@@ -31,6 +31,7 @@ using detail::kBoundSlack;
 using detail::kGroupChunks;
 using detail::ObjectSegments;
 using detail::point_gap2;
+using detail::ShapeFrame;
 
 /// One pad prepared for the search: its sides as CGAL segments (table frame, in the order of
 /// GEOS's closed outline) and the envelopes of pad and sides in the grasp frame.
@@ -128,42 +129,76 @@ void visit_segment(const PadQuery& pad, const ObjectSegments& object, const deta
 /// object vertices inside the pad (depth: distance to the pad's sides, in the grasp frame the
 /// smallest coordinate margin to the pad's envelope) and pad corners inside the object
 /// (depth: CGAL point-segment distance to the nearest boundary segment, envelope-culled).
-double penetration_depth(const PadQuery& pad, const std::array<Eigen::Vector2d, 4>& corners, const ObjectSegments& object,
-                         const GraspFrame& frame, std::size_t j) {
-  const detail::Bounds& box = pad.local;
-  const detail::ShapeFrame& shape = frame.shapes[j];
-  const auto chunks_of = [&](std::size_t group) {
-    return std::make_pair(group * kGroupChunks, std::min(shape.chunks.size(), (group + 1) * kGroupChunks));
-  };
+/// Exact when the depth exceeds `floor`; otherwise some value <= floor (a caller that already
+/// has a penetration of `floor` needs no more).
+/// The chunks [begin, end) of a group.
+std::pair<std::size_t, std::size_t> chunks_of(const ShapeFrame& shape, std::size_t group) {
+  return {group * kGroupChunks, std::min(shape.chunks.size(), (group + 1) * kGroupChunks)};
+}
+
+/// The first kind: object vertices inside the pad's grasp-frame box.
+struct VertexDepth {
   double depth = 0.0;
+  bool inside = false;         ///< some vertex lies in the pad's box
+  bool deep_inside = false;    ///< some vertex lies deeper than kBoundSlack in it: pad and object overlap
+};
+
+VertexDepth vertex_depth(const PadQuery& pad, const ShapeFrame& shape, const ObjectSegments& object) {
+  const detail::Bounds& box = pad.local;
+  VertexDepth out;
   for (std::size_t group = 0; group < shape.groups.size(); ++group) {
     if (gap2(box, shape.groups[group]) > 0) continue;
-    const auto [c_begin, c_end] = chunks_of(group);
+    const auto [c_begin, c_end] = chunks_of(shape, group);
     for (std::size_t c = c_begin; c < c_end; ++c) {
       if (gap2(box, shape.chunks[c]) > 0) continue;
       for (std::size_t k = object.first[c]; k < object.first[c + 1]; ++k) {
         const Eigen::Vector2d& v = shape.starts[k];  // every ring vertex starts one segment
         if (v.x() < box.xmin || v.x() > box.xmax || v.y() < box.ymin || v.y() > box.ymax) continue;
-        depth = std::max(depth, std::min({v.x() - box.xmin, box.xmax - v.x(), v.y() - box.ymin, box.ymax - v.y()}));
+        out.inside = true;
+        const double margin = std::min({v.x() - box.xmin, box.xmax - v.x(), v.y() - box.ymin, box.ymax - v.y()});
+        out.deep_inside = out.deep_inside || margin > kBoundSlack;
+        out.depth = std::max(out.depth, margin);
       }
     }
   }
+  return out;
+}
+
+/// The whole depth, from the vertices' part (vertex_depth of the same pad and object).
+double penetration_depth(const PadQuery& pad, const std::array<Eigen::Vector2d, 4>& corners, const ObjectSegments& object,
+                         const GraspFrame& frame, std::size_t j, double floor, const VertexDepth& vertices) {
+  const detail::ShapeFrame& shape = frame.shapes[j];
+  double depth = vertices.depth;
+  const bool vertex_inside = vertices.inside;
+  std::array<bool, 4> inside{};
+  int n_inside = 0;
+  for (std::size_t corner = 0; corner < 4; ++corner)
+    n_inside += inside[corner] = in_material(object, Kernel::Point_2(corners[corner].x(), corners[corner].y()));
+  // The pad meets the object's material; with a corner outside it or a boundary vertex inside
+  // it, the boundary passes through the pad, so no corner is farther from it than the pad's
+  // diagonal: a first bound on each corner's search (with a margin for rounding).
+  const double diagonal2 = (corners[0] - corners[2]).squaredNorm() * (1 + 1e-9) + kBoundSlack;
+  const double bound2 = n_inside < 4 || vertex_inside ? diagonal2 : INFINITY;
   for (std::size_t corner = 0; corner < 4; ++corner) {
+    if (!inside[corner]) continue;
     const Kernel::Point_2 p(corners[corner].x(), corners[corner].y());
-    if (!in_material(object, p)) continue;
     const Eigen::Vector2d& local = pad.corners_local[corner];
-    double nearest2 = INFINITY;
-    for (std::size_t group = 0; group < shape.groups.size(); ++group) {
+    // A corner nearer the boundary than the depth found so far (or than `floor`, the caller's
+    // known penetration) cannot raise the maximum: its search stops there.
+    const double known = std::max(depth, floor);
+    const double known2 = known * known;
+    double nearest2 = bound2;
+    for (std::size_t group = 0; group < shape.groups.size() && nearest2 > known2; ++group) {
       if (point_gap2(local, shape.groups[group]) > nearest2) continue;
-      const auto [c_begin, c_end] = chunks_of(group);
-      for (std::size_t c = c_begin; c < c_end; ++c) {
+      const auto [c_begin, c_end] = chunks_of(shape, group);
+      for (std::size_t c = c_begin; c < c_end && nearest2 > known2; ++c) {
         if (point_gap2(local, shape.chunks[c]) > nearest2) continue;
         for (std::size_t k = object.first[c]; k < object.first[c + 1]; ++k)
           if (!(point_gap2(local, shape.segments[k]) > nearest2))
             nearest2 = std::min(nearest2, CGAL::squared_distance(p, object.segments[k]));
       }
     }
-    depth = std::max(depth, std::sqrt(nearest2));
+    if (nearest2 > known2) depth = std::max(depth, std::sqrt(nearest2));
   }
   return depth;
 }
@@ -300,8 +335,9 @@ ObjectRanking rank(const Scene& scene, std::vector<GraspHypothesis>& hypotheses,
       for (const Candidate& o : near_objects) {
         if (o.gap != 0) continue;
         const detail::PadFootprint footprint{&corners, pad_bounds, frame->c, frame->s, query.corners_local, query.local};
-        if (detail::pad_overlaps(geos, footprint, shapes.shapes[o.index], segments[o.index], pad)) {
-          best = std::min(best, -penetration_depth(query, corners, segments[o.index], *frame, o.index));
+        const VertexDepth vertices = vertex_depth(query, frame->shapes[o.index], segments[o.index]);
+        if (vertices.deep_inside || detail::pad_overlaps(geos, footprint, shapes.shapes[o.index], segments[o.index], pad)) {
+          best = std::min(best, -penetration_depth(query, corners, segments[o.index], *frame, o.index, std::max(0.0, -best), vertices));
           overlapping = true;
         }
       }

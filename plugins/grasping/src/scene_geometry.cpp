@@ -125,11 +125,10 @@ bool pad_overlaps(const Geos& geos, const PadFootprint& pad, const ObjectShape& 
   // segment's grasp-frame envelope, where the pad is its own. Few per pad, so a small fixed
   // buffer; more than that goes straight to GEOS.
   constexpr std::size_t kMaxNear = 64;
-  struct Near {
-    Bounds local;   ///< grasp-frame envelope
-    std::size_t k;  ///< segment index
-  };
-  std::array<Near, kMaxNear> near;
+  // Left uninitialised, filled up to n_near (an array of Bounds, with its member initialisers,
+  // cost more to construct than the search).
+  std::array<std::size_t, kMaxNear> near_segment;
+  std::array<std::array<double, 4>, kMaxNear> near_local;
   std::size_t n_near = 0;
   bool too_many = false;
   for (std::size_t c = 0; c < shape.chunks.size(); ++c) {
@@ -147,8 +146,12 @@ bool pad_overlaps(const Geos& geos, const PadFootprint& pad, const ObjectShape& 
       // moves the rotated vertex by ~1e-16 m). Every ring vertex starts a segment, and a vertex
       // inside the pad puts that segment's envelope on the pad's.
       if (a.x() > inner.xmin && a.x() < inner.xmax && a.y() > inner.ymin && a.y() < inner.ymax) return true;
-      if (n_near < kMaxNear) near[n_near++] = {sb, k};
-      else too_many = true;
+      if (n_near < kMaxNear) {
+        near_segment[n_near] = k;
+        near_local[n_near++] = {sb.xmin, sb.ymin, sb.xmax, sb.ymax};
+      } else {
+        too_many = true;
+      }
     }
   }
   // A corner farther than the slack from every boundary segment: CGAL's point-in-polygon
@@ -163,8 +166,8 @@ bool pad_overlaps(const Geos& geos, const PadFootprint& pad, const ObjectShape& 
       const Kernel::Point_2 p(c.x(), c.y());
       bool clear = true;
       for (std::size_t i = 0; i < n_near && clear; ++i)
-        clear = point_gap2(corner_local, near[i].local) > slack2 ||
-                CGAL::squared_distance(p, segments.segments[near[i].k]) > 4 * slack2;
+        clear = point_gap2(corner_local, Bounds{near_local[i][0], near_local[i][1], near_local[i][2], near_local[i][3]}) > slack2 ||
+                CGAL::squared_distance(p, segments.segments[near_segment[i]]) > 4 * slack2;
       if (!clear) continue;
       if (in_material(segments, p)) return true;
       if (n_near == 0) return false;  // boundaries apart and the pad outside: no overlap

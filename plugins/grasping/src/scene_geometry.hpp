@@ -98,7 +98,7 @@ PadFootprint pad_footprint(const std::array<Eigen::Vector2d, 4>& corners, double
 bool pad_overlaps(const Geos& geos, const PadFootprint& pad, const ObjectShape& shape, const ObjectSegments& segments,
                   GeometryPtr& pad_geometry_cache);
 
-/// Every object's shape, segments and (lazily) grasp frames and eroded cores of one scene.
+/// Every object's shape and segments, and (lazily) grasp frames and eroded cores, of one scene.
 class SceneGeometry {
  public:
   explicit SceneGeometry(const Scene& scene);
