@@ -53,6 +53,7 @@ void BM_Filters(benchmark::State& state) {
   for (auto _ : state) {
     state.PauseTiming();
     h = sampled;
+    g::detail::release_scene_geometry();  // as after a plan's ranking: each iteration builds it
     state.ResumeTiming();
     filter(scene, h);
   }

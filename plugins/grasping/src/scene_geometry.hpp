@@ -6,6 +6,8 @@
 // new frame, or any change to an object, rebuilds it.
 #include "geos_util.hpp"
 
+#include <pilegrasp/grasping/reference.hpp>
+
 #include <CGAL/Simple_cartesian.h>
 
 #include <map>
@@ -138,9 +140,6 @@ class SceneGeometry {
 
 /// The scene's geometry: this thread's last one when built from the same objects, else new.
 std::shared_ptr<SceneGeometry> scene_geometry(const Scene& scene);
-/// Frees this thread's slot. The interference ranker calls it when done: it runs last in a
-/// plan, so every plan builds its frame's geometry afresh (a new frame usually differs anyway,
-/// and a benchmark that plans one frame repeatedly then times what a first plan costs).
-void release_scene_geometry();
+// release_scene_geometry(): reference.hpp.
 
 }  // namespace pilegrasp::grasping::detail

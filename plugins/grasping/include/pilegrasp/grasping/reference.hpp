@@ -19,6 +19,12 @@ ObjectRanking rank_by_interference_reference(const Scene& scene, std::vector<Gra
 int apply_finger_collision_filter_reference(const Scene& scene, std::vector<GraspHypothesis>& hypotheses,
                                             const FingerCollisionOptions& options = {});
 
+/// Frees this thread's cached frame geometry. The interference ranker calls it when done: it
+/// runs last in a plan, so every plan builds its frame's geometry afresh (a new frame usually
+/// differs anyway, and a benchmark that plans one frame repeatedly times what a first plan
+/// costs). A benchmark of the filters alone calls it between iterations for the same reason.
+void release_scene_geometry();
+
 /// How many times this thread built a frame's shared geometry (the finger-collision filter and
 /// the interference ranker share one per scene): for the cache's tests.
 int scene_geometry_builds();
