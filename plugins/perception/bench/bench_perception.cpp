@@ -1,4 +1,5 @@
-// Segmentation time of a 640x480 frame of an 11-object pile (issue 4 target: <= 5 ms median).
+// Segmentation time of a 640x480 frame of an 11-object pile (issue 4 target: <= 5 ms median;
+// issue 5 asks the same of the segment stage of the plan), whole and stage by stage.
 #include <benchmark/benchmark.h>
 
 #include "synthetic_scene.hpp"
@@ -71,6 +72,97 @@ void BM_DepthClusters(benchmark::State& state) {
   for (auto _ : state) benchmark::DoNotOptimize(pp::segment_depth_clusters(frame, o));
 }
 BENCHMARK(BM_DepthClusters)->Unit(benchmark::kMillisecond)->Repetitions(5)->ReportAggregatesOnly(true);
+
+// The main job's segmenter (configs/sim_paper.yaml: depth_clusters with concave-crease edges at
+// 40 deg, the plugin's 75 deg tilt limit).
+pp::DepthClusterOptions sim_paper_options() {
+  pp::DepthClusterOptions o;
+  o.plane_fit.max_tilt_deg = 75;
+  o.clusters.crease_angle_deg = 40;
+  return o;
+}
+
+void BM_DepthClustersCreases(benchmark::State& state) {
+  const auto& frame = pile_frame();
+  const auto o = sim_paper_options();
+  std::size_t n = 0;
+  for (auto _ : state) {
+    auto objects = pp::segment_depth_clusters(frame, o);
+    n = objects.size();
+    benchmark::DoNotOptimize(objects);
+  }
+  state.counters["objects"] = static_cast<double>(n);
+}
+BENCHMARK(BM_DepthClustersCreases)->Unit(benchmark::kMillisecond)->Repetitions(5)->ReportAggregatesOnly(true);
+
+// The stages of both segmenters one by one (table view, object mask, labels, footprints), each
+// on the previous stage's output for the pile frame, with the sim_paper options.
+struct StageInputs {
+  pp::TableView view;
+  pilegrasp::Mask mask;
+  pp::LabelImage clusters, watershed;
+};
+const StageInputs& stage_inputs() {
+  static const StageInputs in = [] {
+    const auto& frame = pile_frame();
+    const auto o = sim_paper_options();
+    StageInputs s;
+    s.view = pp::make_table_view(frame, o.table, o.plane_fit);
+    s.mask = pp::extract_object_mask(frame, s.view, o.extraction);
+    s.clusters = pp::depth_clusters(frame, s.view, s.mask, o.clusters);
+    s.watershed = pp::watershed_segments(frame, s.view, s.mask, pp::WatershedOptions{});
+    return s;
+  }();
+  return in;
+}
+
+void BM_StageTableView(benchmark::State& state) {
+  const auto o = sim_paper_options();
+  pp::TableView view;
+  for (auto _ : state) {
+    pp::fill_table_view(pile_frame(), o.table, o.plane_fit, view);
+    benchmark::DoNotOptimize(view.z.data());
+  }
+}
+BENCHMARK(BM_StageTableView)->Unit(benchmark::kMillisecond)->Repetitions(5)->ReportAggregatesOnly(true);
+
+void BM_StageObjectMask(benchmark::State& state) {
+  const auto o = sim_paper_options();
+  pilegrasp::Mask mask;
+  for (auto _ : state) {
+    pp::extract_object_mask(pile_frame(), stage_inputs().view, o.extraction, mask);
+    benchmark::DoNotOptimize(mask.data.data());
+  }
+}
+BENCHMARK(BM_StageObjectMask)->Unit(benchmark::kMillisecond)->Repetitions(5)->ReportAggregatesOnly(true);
+
+void BM_StageClusterLabels(benchmark::State& state) {
+  const auto o = sim_paper_options();
+  pp::LabelImage labels;
+  for (auto _ : state) {
+    pp::depth_clusters(pile_frame(), stage_inputs().view, stage_inputs().mask, o.clusters, labels);
+    benchmark::DoNotOptimize(labels.data.data());
+  }
+}
+BENCHMARK(BM_StageClusterLabels)->Unit(benchmark::kMillisecond)->Repetitions(5)->ReportAggregatesOnly(true);
+
+void BM_StageWatershedLabels(benchmark::State& state) {
+  pp::LabelImage labels;
+  for (auto _ : state) {
+    pp::watershed_segments(pile_frame(), stage_inputs().view, stage_inputs().mask, pp::WatershedOptions{}, labels);
+    benchmark::DoNotOptimize(labels.data.data());
+  }
+}
+BENCHMARK(BM_StageWatershedLabels)->Unit(benchmark::kMillisecond)->Repetitions(5)->ReportAggregatesOnly(true);
+
+void BM_StageFootprints(benchmark::State& state) {
+  const bool watershed = state.range(0) == 1;
+  const auto& labels = watershed ? stage_inputs().watershed : stage_inputs().clusters;
+  for (auto _ : state)
+    benchmark::DoNotOptimize(pp::objects_from_labels(pile_frame(), stage_inputs().view, labels, pp::FootprintOptions{}));
+}
+// Arg: 0 = on the depth clusters, 1 = on the watershed segments.
+BENCHMARK(BM_StageFootprints)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->Repetitions(5)->ReportAggregatesOnly(true);
 
 void BM_FrameDifference(benchmark::State& state) {
   const auto& frame = pile_frame();

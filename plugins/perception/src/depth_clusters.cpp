@@ -6,6 +6,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <numeric>
 #include <utility>
@@ -34,6 +35,7 @@ struct ClusterWorkspace {
   std::vector<Vec3> normals;
   std::vector<std::int32_t> parent, size, id, label;
   std::vector<std::pair<std::int32_t, std::int32_t>> queue;  // (padded, frame) index
+  std::vector<std::array<int, 3>> point_runs;  // (v, u0, u1): row v's points u0..u1-1
 };
 
 constexpr std::uint8_t kPoint = 1;     // a mask pixel with valid depth
@@ -94,13 +96,28 @@ void depth_clusters(const RgbdFrame& frame, const TableView& view, const Mask& o
   refill<std::uint8_t>(ws.flags, np, 0);
   std::uint8_t* flags = ws.flags.data();
   const int mask_dx = roi.x - object_mask.roi_x, mask_dy = roi.y - object_mask.roi_y;
+  auto& point_runs = ws.point_runs;
+  point_runs.clear();
   for (int v = 0; v < rh; ++v) {
     const std::uint8_t* m = object_mask.data.data() + static_cast<std::size_t>(v + mask_dy) * object_mask.roi_width + mask_dx;
     const float* d = depth + in_frame(0, v);
     std::uint8_t* out_row = flags + padded(0, v);
     for (int u = 0; u < rw; ++u) out_row[u] = m[u] && valid_depth(d[u]) ? kPoint : 0;
+    for (int u = 0; u < rw;) {
+      if (!out_row[u]) { ++u; continue; }
+      const int begin = u;
+      while (u < rw && out_row[u]) ++u;
+      point_runs.push_back({v, begin, u});
+    }
   }
   auto is_point = [&](std::ptrdiff_t j) { return (flags[j] & kPoint) != 0; };
+  // Every point in scan order (the ROI is mostly background in a pile): visit(u, v, j, i).
+  auto for_each_point = [&](auto&& visit) {
+    for (const auto& [v, u0, u1] : point_runs) {
+      const std::ptrdiff_t j0 = padded(0, v), i0 = in_frame(0, v);
+      for (int u = u0; u < u1; ++u) visit(u, v, j0 + u, i0 + u);
+    }
+  };
 
   refill<std::uint8_t>(ws.edge, static_cast<std::size_t>(rw) * rh, 0);
   std::uint8_t* edge = ws.edge.data();
@@ -129,24 +146,19 @@ void depth_clusters(const RgbdFrame& frame, const TableView& view, const Mask& o
       else return false;
       return true;
     };
-    for (int v = 0; v < rh; ++v) {
-      const std::ptrdiff_t j0 = padded(0, v), i0 = in_frame(0, v);
-      for (int u = 0; u < rw; ++u) {
-        const std::ptrdiff_t j = j0 + u, i = i0 + u;
-        if (!is_point(j)) continue;
-        const int k = std::clamp(static_cast<int>(std::lround(radius_px / depth[i])), 1, kMaxStep);
-        step[j] = static_cast<std::uint8_t>(k);
-        const float limit = static_cast<float>(k) * link_tolerance(i);
-        Vec3 du{}, dv{};
-        if (!difference(j, i, k, k, limit, du) || !difference(j, i, k * s, k * static_cast<std::ptrdiff_t>(w), limit, dv)) continue;
-        Vec3 nrm = dv.cross(du);
-        const float len2 = nrm.norm2();
-        if (!(len2 > 0)) continue;
-        const float sign = (nrm.dot(camera - point(i)) >= 0 ? 1.0f : -1.0f) / std::sqrt(len2);
-        normal[j] = Vec3{sign * nrm.x, sign * nrm.y, sign * nrm.z};
-        if (normal[j].nonzero()) flags[j] |= kNormal;
-      }
-    }
+    for_each_point([&](int, int, std::ptrdiff_t j, std::ptrdiff_t i) {
+      const int k = std::clamp(static_cast<int>(std::lround(radius_px / depth[i])), 1, kMaxStep);
+      step[j] = static_cast<std::uint8_t>(k);
+      const float limit = static_cast<float>(k) * link_tolerance(i);
+      Vec3 du{}, dv{};
+      if (!difference(j, i, k, k, limit, du) || !difference(j, i, k * s, k * static_cast<std::ptrdiff_t>(w), limit, dv)) return;
+      Vec3 nrm = dv.cross(du);
+      const float len2 = nrm.norm2();
+      if (!(len2 > 0)) return;
+      const float sign = (nrm.dot(camera - point(i)) >= 0 ? 1.0f : -1.0f) / std::sqrt(len2);
+      normal[j] = Vec3{sign * nrm.x, sign * nrm.y, sign * nrm.z};
+      if (normal[j].nonzero()) flags[j] |= kNormal;
+    });
     const auto cos_crease = static_cast<float>(std::cos(options.crease_angle_deg * M_PI / 180.0));
     const int dirs[4][2] = {{1, 0}, {0, 1}, {1, 1}, {1, -1}};
     std::ptrdiff_t dir_j[4], dir_i[4];
@@ -154,27 +166,24 @@ void depth_clusters(const RgbdFrame& frame, const TableView& view, const Mask& o
       dir_j[q] = dirs[q][0] + dirs[q][1] * s;
       dir_i[q] = dirs[q][0] + dirs[q][1] * static_cast<std::ptrdiff_t>(w);
     }
-    for (int v = 0; v < rh; ++v) {
-      const std::ptrdiff_t j0 = padded(0, v), i0 = in_frame(0, v);
-      std::uint8_t* edge_row = edge + static_cast<std::size_t>(v) * rw;
-      for (int u = 0; u < rw; ++u) {
-        const std::ptrdiff_t j = j0 + u, i = i0 + u;
-        if (!is_point(j)) continue;
-        const int k = step[j];
-        for (int q = 0; q < 4; ++q) {
-          // Normals k pixels to either side: a concave turn sharper than the crease angle is
-          // where two surfaces of different objects meet (LCCP-style convexity test).
-          const std::ptrdiff_t ja = j - k * dir_j[q], jb = j + k * dir_j[q];
-          if (!(flags[ja] & flags[jb] & kNormal)) continue;
-          const Vec3 na = normal[ja], nb = normal[jb];
-          if (na.dot(nb) >= cos_crease) continue;
-          const Vec3 pa = point(i - k * dir_i[q]), pb = point(i + k * dir_i[q]);
-          const float span = 2.0f * static_cast<float>(k) * link_tolerance(i);
-          if ((pa - pb).norm2() > span * span) continue;  // a depth step, not a crease
-          if ((na - nb).dot(pa - pb) < 0) { edge_row[u] = 255; break; }
+    for_each_point([&](int u, int v, std::ptrdiff_t j, std::ptrdiff_t i) {
+      const int k = step[j];
+      for (int q = 0; q < 4; ++q) {
+        // Normals k pixels to either side: a concave turn sharper than the crease angle is
+        // where two surfaces of different objects meet (LCCP-style convexity test).
+        const std::ptrdiff_t ja = j - k * dir_j[q], jb = j + k * dir_j[q];
+        if (!(flags[ja] & flags[jb] & kNormal)) continue;
+        const Vec3 na = normal[ja], nb = normal[jb];
+        if (na.dot(nb) >= cos_crease) continue;
+        const Vec3 pa = point(i - k * dir_i[q]), pb = point(i + k * dir_i[q]);
+        const float span = 2.0f * static_cast<float>(k) * link_tolerance(i);
+        if ((pa - pb).norm2() > span * span) continue;  // a depth step, not a crease
+        if ((na - nb).dot(pa - pb) < 0) {
+          edge[static_cast<std::size_t>(v) * rw + u] = 255;
+          return;
         }
       }
-    }
+    });
   }
   if (colour) {
     cv::Mat channels[3];
@@ -206,12 +215,9 @@ void depth_clusters(const RgbdFrame& frame, const TableView& view, const Mask& o
   // order (unions hang the later root under the earlier one).
   refill<std::int32_t>(ws.parent, np, -1);  // -1: not a point (or an edge pixel, assigned later)
   std::int32_t* parent = ws.parent.data();
-  for (int v = 0; v < rh; ++v) {
-    const std::ptrdiff_t j0 = padded(0, v);
-    const std::uint8_t* edge_row = edge + static_cast<std::size_t>(v) * rw;
-    for (int u = 0; u < rw; ++u)
-      if (is_point(j0 + u) && !edge_row[u]) parent[j0 + u] = static_cast<std::int32_t>(j0 + u);
-  }
+  for_each_point([&](int u, int v, std::ptrdiff_t j, std::ptrdiff_t) {
+    if (!edge[static_cast<std::size_t>(v) * rw + u]) parent[j] = static_cast<std::int32_t>(j);
+  });
   auto root = [&](std::int32_t x) {
     while (parent[x] != x) x = parent[x] = parent[parent[x]];
     return x;
@@ -222,32 +228,24 @@ void depth_clusters(const RgbdFrame& frame, const TableView& view, const Mask& o
   };
   const std::ptrdiff_t forward_j[4] = {1, s, s + 1, s - 1};
   const std::ptrdiff_t forward_i[4] = {1, w, w + 1, w - 1};
-  for (int v = 0; v < rh; ++v) {
-    const std::ptrdiff_t j0 = padded(0, v), i0 = in_frame(0, v);
-    for (int u = 0; u < rw; ++u) {
-      const std::ptrdiff_t j = j0 + u;
-      if (parent[j] < 0) continue;
-      for (int q = 0; q < 4; ++q) {
-        const std::ptrdiff_t b = j + forward_j[q];
-        if (parent[b] < 0 || !close(i0 + u, i0 + u + forward_i[q])) continue;
-        const auto ra = root(static_cast<std::int32_t>(j)), rb = root(static_cast<std::int32_t>(b));
-        if (ra != rb) parent[std::max(ra, rb)] = std::min(ra, rb);
-      }
+  for_each_point([&](int, int, std::ptrdiff_t j, std::ptrdiff_t i) {
+    if (parent[j] < 0) return;
+    for (int q = 0; q < 4; ++q) {
+      const std::ptrdiff_t b = j + forward_j[q];
+      if (parent[b] < 0 || !close(i, i + forward_i[q])) continue;
+      const auto ra = root(static_cast<std::int32_t>(j)), rb = root(static_cast<std::int32_t>(b));
+      if (ra != rb) parent[std::max(ra, rb)] = std::min(ra, rb);
     }
-  }
+  });
   // Flattening in scan order (each parent is final before its children) and component sizes
   // at the roots; the root is its component's first pixel in scan order.
   ws.size.resize(np);  // written and read at roots only
   std::int32_t* size = ws.size.data();
-  for (int v = 0; v < rh; ++v) {
-    const std::ptrdiff_t j0 = padded(0, v);
-    for (int u = 0; u < rw; ++u) {
-      const std::ptrdiff_t j = j0 + u;
-      if (parent[j] < 0) continue;
-      if (parent[j] == j) size[j] = 1;
-      else ++size[parent[j] = parent[parent[j]]];
-    }
-  }
+  for_each_point([&](int, int, std::ptrdiff_t j, std::ptrdiff_t) {
+    if (parent[j] < 0) return;
+    if (parent[j] == j) size[j] = 1;
+    else ++size[parent[j] = parent[parent[j]]];
+  });
 
   // Seeds: clusters of at least min_points (before growth, a quarter of it when edges were cut
   // out, since the edge bands take pixels from every cluster). Then edge pixels and smaller
@@ -263,36 +261,26 @@ void depth_clusters(const RgbdFrame& frame, const TableView& view, const Mask& o
   std::int32_t* id = ws.id.data();
   const std::ptrdiff_t nb_j[8] = {1, -1, s, -s, s + 1, -s - 1, -s + 1, s - 1};
   const std::ptrdiff_t nb_i[8] = {1, -1, w, -w, w + 1, -w - 1, -w + 1, w - 1};
-  for (int v = 0; v < rh; ++v) {
-    const std::ptrdiff_t j0 = padded(0, v);
-    for (int u = 0; u < rw; ++u) {
-      const std::ptrdiff_t j = j0 + u;
-      if (!is_point(j)) continue;
-      const std::int32_t r = parent[j];
-      if (r >= 0 && size[r] >= seed_points) {
-        if (r == j) {
-          id[r] = static_cast<std::int32_t>(count.size());
-          count.push_back(size[r]);
-        }
-        label[j] = id[r];
-      } else {
-        label[j] = 0;
-        if (any_edges)
-          for (const std::ptrdiff_t d : nb_j) flags[j + d] |= kFrontier;
+  for_each_point([&](int, int, std::ptrdiff_t j, std::ptrdiff_t) {
+    const std::int32_t r = parent[j];
+    if (r >= 0 && size[r] >= seed_points) {
+      if (r == j) {
+        id[r] = static_cast<std::int32_t>(count.size());
+        count.push_back(size[r]);
       }
+      label[j] = id[r];
+    } else {
+      label[j] = 0;
+      if (any_edges)
+        for (const std::ptrdiff_t d : nb_j) flags[j + d] |= kFrontier;
     }
-  }
+  });
   auto& queue = ws.queue;
   queue.clear();
   if (any_edges)
-    for (int v = 0; v < rh; ++v) {
-      const std::ptrdiff_t j0 = padded(0, v), i0 = in_frame(0, v);
-      for (int u = 0; u < rw; ++u) {
-        const std::ptrdiff_t j = j0 + u;
-        if ((flags[j] & (kPoint | kFrontier)) == (kPoint | kFrontier) && label[j] != 0)
-          queue.emplace_back(static_cast<std::int32_t>(j), static_cast<std::int32_t>(i0 + u));
-      }
-    }
+    for_each_point([&](int, int, std::ptrdiff_t j, std::ptrdiff_t i) {
+      if ((flags[j] & kFrontier) && label[j] != 0) queue.emplace_back(static_cast<std::int32_t>(j), static_cast<std::int32_t>(i));
+    });
   for (std::size_t head = 0; head < queue.size(); ++head) {
     const auto [j, i] = queue[head];
     for (int q = 0; q < 8; ++q) {
@@ -307,12 +295,10 @@ void depth_clusters(const RgbdFrame& frame, const TableView& view, const Mask& o
   std::vector<int> renumber(count.size(), 0);
   int kept = 0;
   for (std::size_t l = 1; l < count.size(); ++l) if (count[l] >= options.min_points) renumber[l] = ++kept;
-  for (int v = 0; v < rh; ++v) {
-    const std::ptrdiff_t j0 = padded(0, v);
-    std::int32_t* dst = out.data.data() + in_frame(0, v);
-    for (int u = 0; u < rw; ++u)
-      if (is_point(j0 + u) && label[j0 + u]) dst[u] = renumber[static_cast<std::size_t>(label[j0 + u])];
-  }
+  std::int32_t* dst = out.data.data();
+  for_each_point([&](int, int, std::ptrdiff_t j, std::ptrdiff_t i) {
+    if (label[j]) dst[i] = renumber[static_cast<std::size_t>(label[j])];
+  });
   out.count = kept;
 }
 

@@ -130,7 +130,8 @@ void merge_walls(cv::Mat& labels, const TableView& view, cv::Rect roi, double wa
   cv::minMaxLoc(labels, nullptr, &max_label_d);
   const int n = static_cast<int>(max_label_d) + 1;
   std::vector<int> pixels(static_cast<std::size_t>(n), 0), steep(static_cast<std::size_t>(n), 0);
-  thread_local std::vector<std::vector<float>> heights;  // reused: keeps each list's capacity
+  thread_local std::vector<std::vector<float>> tls_heights;  // reused: keeps each list's capacity
+  auto& heights = tls_heights;  // one thread-local lookup, not one per pixel
   if (heights.size() < static_cast<std::size_t>(n)) heights.resize(static_cast<std::size_t>(n));
   for (int l = 0; l < n; ++l) heights[l].clear();
   PairTable<std::pair<int, int>> border(n);  // (a, b) -> (joined pairs, all pairs)
@@ -237,7 +238,14 @@ int flood_segments(const cv::Mat& colour, const cv::Mat& mask, const TableView& 
                    const WatershedOptions& options, int scale, const cv::Mat* colour_edges, cv::Mat& markers) {
   // Scratch images of the mask's bounding rectangle, kept per thread: create() reuses them
   // when the size repeats, so a frame costs no allocation or page fault here.
-  thread_local cv::Mat grey, height, edges, core, dist, region, seeds, comp, flood;
+  struct Scratch {
+    cv::Mat grey, height, edges, core, dist, region, seeds, comp, flood;
+  };
+  thread_local Scratch scratch;
+  // References: one thread-local lookup, not one per access in the pixel loops.
+  cv::Mat &grey = scratch.grey, &height = scratch.height, &edges = scratch.edges, &core = scratch.core,
+          &dist = scratch.dist, &region = scratch.region, &seeds = scratch.seeds, &comp = scratch.comp,
+          &flood = scratch.flood;
   cv::cvtColor(colour, grey, cv::COLOR_RGB2GRAY);
   height.create(roi.size(), CV_32FC1);
   for (int v = 0; v < roi.height; ++v) {
@@ -279,10 +287,18 @@ int flood_segments(const cv::Mat& colour, const cv::Mat& mask, const TableView& 
   cv::distanceTransform(core, dist, cv::DIST_L2, 3);
   const int n_regions = cv::connectedComponents(core, region, 8, CV_32S);
   std::vector<float> region_max(static_cast<std::size_t>(n_regions), 0.0f);
+  // Region 0 (edges and background) is never a marker. Runs of one region keep their maximum
+  // in a register (no store-to-load chain through region_max).
   for (int v = 0; v < roi.height; ++v) {
     const int* r = region.ptr<int>(v);
     const float* d = dist.ptr<float>(v);
-    for (int u = 0; u < roi.width; ++u) region_max[r[u]] = std::max(region_max[r[u]], d[u]);
+    for (int u = 0; u < roi.width;) {
+      const int l = r[u];
+      if (l == 0) { ++u; continue; }
+      float run_max = region_max[l];
+      for (; u < roi.width && r[u] == l; ++u) run_max = std::max(run_max, d[u]);
+      region_max[l] = run_max;
+    }
   }
   seeds.create(roi.size(), CV_8UC1);
   seeds.setTo(0);
@@ -335,8 +351,11 @@ int flood_segments(const cv::Mat& colour, const cv::Mat& mask, const TableView& 
   }
   cv::watershed(flood, markers);
 
-  // Watershed lines (-1) inside the mask join the neighbouring segment of the closest height.
-  for (int pass = 0; pass < 2; ++pass)
+  // Watershed lines (-1) inside the mask join the neighbouring segment of the closest height
+  // (a second pass for those whose neighbours were all lines, when there are any).
+  bool lines_left = true;
+  for (int pass = 0; pass < 2 && lines_left; ++pass) {
+    lines_left = false;
     for (int v = 0; v < roi.height; ++v) {
       int* m = markers.ptr<int>(v);
       for (int u = 0; u < roi.width; ++u) {
@@ -356,8 +375,10 @@ int flood_segments(const cv::Mat& colour, const cv::Mat& mask, const TableView& 
           if (best < 0 || dz < best_dz) { best = c; best_dz = dz; }
         }
         if (best > 0) m[u] = best;
+        else lines_left = true;
       }
     }
+  }
   for (int v = 0; v < roi.height; ++v) {
     int* m = markers.ptr<int>(v);
     const auto* mk = mask.ptr<std::uint8_t>(v);
