@@ -160,6 +160,7 @@ bool pad_overlaps(const Geos& geos, const PadFootprint& pad, const ObjectShape& 
   // slack times the edge length), and with no segment near the pad the corner's answer is the
   // pad's. The segments not near the pad are farther than the slack from all of it.
   if (!too_many) {
+    int outside = 0;  // corners found clear and outside the material
     for (std::size_t corner = 0; corner < 4; ++corner) {
       const Eigen::Vector2d& corner_local = pad.corners_local[corner];
       const Eigen::Vector2d& c = (*pad.corners)[corner];
@@ -171,7 +172,25 @@ bool pad_overlaps(const Geos& geos, const PadFootprint& pad, const ObjectShape& 
       if (!clear) continue;
       if (in_material(segments, p)) return true;
       if (n_near == 0) return false;  // boundaries apart and the pad outside: no overlap
+      ++outside;
     }
+    // Every near segment farther than twice the slack from the pad's sides (CGAL segment
+    // distances; a crossing double arithmetic could miss lies within rounding of an end, so
+    // would show as a tiny distance): the boundaries do not meet and no object vertex is in the
+    // pad, so the pad overlaps only if it lies in the material, and its corners were all found
+    // outside above.
+    const auto& c = *pad.corners;
+    const std::array<Kernel::Segment_2, 4> sides{
+        Kernel::Segment_2({c[0].x(), c[0].y()}, {c[1].x(), c[1].y()}), Kernel::Segment_2({c[1].x(), c[1].y()}, {c[2].x(), c[2].y()}),
+        Kernel::Segment_2({c[2].x(), c[2].y()}, {c[3].x(), c[3].y()}), Kernel::Segment_2({c[3].x(), c[3].y()}, {c[0].x(), c[0].y()})};
+    bool apart = outside == 4;
+    for (std::size_t i = 0; i < n_near && apart; ++i)
+      for (const Kernel::Segment_2& side : sides)
+        if (!(CGAL::squared_distance(side, segments.segments[near_segment[i]]) > 4 * slack2)) {
+          apart = false;
+          break;
+        }
+    if (apart) return false;
   }
   if (!pad_geometry_cache) pad_geometry_cache = pad_geometry(geos, *pad.corners);
   return geos.intersects(shape.prepared.get(), pad_geometry_cache.get());
