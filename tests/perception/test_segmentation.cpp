@@ -7,6 +7,8 @@
 #include <pilegrasp_perception/perception.hpp>
 
 #include <cmath>
+#include <thread>
+#include <utility>
 
 using namespace pilegrasp;
 using namespace pilegrasp::testing;
@@ -361,4 +363,65 @@ TEST_CASE("colour edges split flush same-height objects in depth clusters", "[pe
   REQUIRE(objects.size() == 2);
   CHECK(iou_with_truth(nearest(objects, -0.03, 0), a) >= 0.9);
   CHECK(iou_with_truth(nearest(objects, 0.03, 0), b) >= 0.9);
+}
+
+namespace {
+
+bool same_objects(const std::vector<DetectedObject>& a, const std::vector<DetectedObject>& b) {
+  if (a.size() != b.size()) return false;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    const auto &x = a[i], &y = b[i];
+    if (x.id != y.id || x.polygon_m != y.polygon_m || x.holes_m != y.holes_m || x.contour_px != y.contour_px ||
+        x.holes_px != y.holes_px || x.centroid_m != y.centroid_m || x.area_m2 != y.area_m2 ||
+        x.top_height_m != y.top_height_m || x.volume_m3 != y.volume_m3 || x.confidence != y.confidence ||
+        x.mask.data != y.mask.data || x.mask.roi_x != y.mask.roi_x || x.mask.roi_y != y.mask.roi_y ||
+        x.mask.roi_width != y.mask.roi_width || x.mask.roi_height != y.mask.roi_height)
+      return false;
+  }
+  return true;
+}
+
+}  // namespace
+
+// The segmenters keep their scratch buffers (per thread) from one frame to the next: a frame
+// segmented after others, of other sizes and with larger piles (whose pixels are left in the
+// reused buffers), gives what a thread that never segmented anything gives.
+TEST_CASE("reused scratch buffers: every frame gets its own objects", "[perception]") {
+  RenderOptions ro;
+  ro.depth_noise_sd = 0.001;
+  ro.color_noise_sd = 2;
+  ro.invalid_fraction = 0.01;
+  const auto angled = look_at_camera({-0.45, 0.0, 0.55}, {0.0, 0.0, 0.0});
+  const RgbdFrame small = render({make_box(0.02, 0.0, 0.08, 0.05, 0.04, 0.3, kRed)}, overhead_camera(0.8, 0.0, 0.0, 320, 240, 262.5), ro).frame;
+  const RgbdFrame pile = render(eleven_object_pile(7), angled, ro).frame;
+  const Shape bottom = make_box(0.0, 0.0, 0.12, 0.10, 0.04, 0.2, kGrey);
+  const RgbdFrame target = render({bottom, make_box(0.005, 0.0, 0.05, 0.04, 0.05, 0.2, kBlue, bottom.top()),
+                                   make_box(0.0, 0.10, 0.06, 0.10, 0.08, 0.2, kGrey), make_box(0.0, -0.16, 0.07, 0.07, 0.06, 0.6, kRed)},
+                                  angled, ro).frame;
+  pp::DepthClusterOptions clusters;
+  clusters.clusters.crease_angle_deg = 40;
+  clusters.clusters.color_edge_threshold = 40;
+  pp::TableWatershedOptions watershed;
+  using Result = std::pair<std::vector<DetectedObject>, std::vector<DetectedObject>>;
+  auto segment = [&](const RgbdFrame& f) {
+    return Result{pp::segment_depth_clusters(f, clusters), pp::segment_table_watershed(f, watershed)};
+  };
+  auto on_fresh_thread = [&](const RgbdFrame& f) {
+    Result r;
+    std::thread([&] { r = segment(f); }).join();
+    return r;
+  };
+  const Result fresh = on_fresh_thread(target);
+  REQUIRE(fresh.first.size() >= 3);
+  REQUIRE(fresh.second.size() >= 3);
+  segment(small);
+  segment(pile);
+  const Result reused = segment(target);
+  CHECK(same_objects(reused.first, fresh.first));
+  CHECK(same_objects(reused.second, fresh.second));
+  // And the other way round: the smaller frame's buffers do not leak into the larger pile.
+  const Result fresh_pile = on_fresh_thread(pile);
+  const Result after = segment(pile);
+  CHECK(same_objects(after.first, fresh_pile.first));
+  CHECK(same_objects(after.second, fresh_pile.second));
 }
