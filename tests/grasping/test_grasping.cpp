@@ -775,7 +775,7 @@ TEST_CASE("the optimised finger-collision filter rejects what the straightforwar
   // those are exact, on the frame's cached geometry; the reference asks GEOS for every
   // candidate pad and object. Rejections are discrete: they must be identical.
   std::vector<Scene> piles{g::bench::pile_scene()};
-  for (const std::uint64_t seed : {1u, 2u, 3u, 4u, 5u}) piles.push_back(random_pile(seed));
+  for (std::uint64_t seed = 1; seed <= 12; ++seed) piles.push_back(random_pile(seed));
   for (std::size_t p = 0; p < piles.size(); ++p) {
     for (const bool own : {false, true}) {
       for (const double tolerance : {0.0, 0.001, 0.003}) {
