@@ -21,15 +21,21 @@ const pilegrasp::RgbdFrame& pile_frame() {
   return scene.frame;
 }
 
-void run_table_watershed(benchmark::State& state, const pp::TableWatershedOptions& o) {
+/// Times `segment` (frame -> objects) on the pile frame and reports the object count.
+template <class Segment>
+void run_segmenter(benchmark::State& state, Segment segment) {
   const auto& frame = pile_frame();
   std::size_t n = 0;
   for (auto _ : state) {
-    auto objects = pp::segment_table_watershed(frame, o);
+    auto objects = segment(frame);
     n = objects.size();
     benchmark::DoNotOptimize(objects);
   }
   state.counters["objects"] = static_cast<double>(n);
+}
+
+void run_table_watershed(benchmark::State& state, const pp::TableWatershedOptions& o) {
+  run_segmenter(state, [&](const pilegrasp::RgbdFrame& f) { return pp::segment_table_watershed(f, o); });
 }
 
 void BM_TableWatershed(benchmark::State& state) { run_table_watershed(state, pp::TableWatershedOptions{}); }
@@ -83,15 +89,8 @@ pp::DepthClusterOptions sim_paper_options() {
 }
 
 void BM_DepthClustersCreases(benchmark::State& state) {
-  const auto& frame = pile_frame();
   const auto o = sim_paper_options();
-  std::size_t n = 0;
-  for (auto _ : state) {
-    auto objects = pp::segment_depth_clusters(frame, o);
-    n = objects.size();
-    benchmark::DoNotOptimize(objects);
-  }
-  state.counters["objects"] = static_cast<double>(n);
+  run_segmenter(state, [&](const pilegrasp::RgbdFrame& f) { return pp::segment_depth_clusters(f, o); });
 }
 BENCHMARK(BM_DepthClustersCreases)->Unit(benchmark::kMillisecond)->Repetitions(5)->ReportAggregatesOnly(true);
 
@@ -116,50 +115,45 @@ const StageInputs& stage_inputs() {
   return in;
 }
 
+/// Times `step` (one stage call, returning something to keep alive) over the iterations.
+template <class Step>
+void run_stage(benchmark::State& state, Step step) {
+  for (auto _ : state) benchmark::DoNotOptimize(step());
+}
+
 void BM_StageTableView(benchmark::State& state) {
   const auto o = sim_paper_options();
   pp::TableView view;
-  for (auto _ : state) {
-    pp::fill_table_view(pile_frame(), o.table, o.plane_fit, view);
-    benchmark::DoNotOptimize(view.z.data());
-  }
+  run_stage(state, [&] { pp::fill_table_view(pile_frame(), o.table, o.plane_fit, view); return view.z.data(); });
 }
 BENCHMARK(BM_StageTableView)->Unit(benchmark::kMillisecond)->Repetitions(5)->ReportAggregatesOnly(true);
 
 void BM_StageObjectMask(benchmark::State& state) {
   const auto o = sim_paper_options();
   pilegrasp::Mask mask;
-  for (auto _ : state) {
-    pp::extract_object_mask(pile_frame(), stage_inputs().view, o.extraction, mask);
-    benchmark::DoNotOptimize(mask.data.data());
-  }
+  run_stage(state, [&] { pp::extract_object_mask(pile_frame(), stage_inputs().view, o.extraction, mask); return mask.data.data(); });
 }
 BENCHMARK(BM_StageObjectMask)->Unit(benchmark::kMillisecond)->Repetitions(5)->ReportAggregatesOnly(true);
 
 void BM_StageClusterLabels(benchmark::State& state) {
   const auto o = sim_paper_options();
+  const auto& in = stage_inputs();
   pp::LabelImage labels;
-  for (auto _ : state) {
-    pp::depth_clusters(pile_frame(), stage_inputs().view, stage_inputs().mask, o.clusters, labels);
-    benchmark::DoNotOptimize(labels.data.data());
-  }
+  run_stage(state, [&] { pp::depth_clusters(pile_frame(), in.view, in.mask, o.clusters, labels); return labels.data.data(); });
 }
 BENCHMARK(BM_StageClusterLabels)->Unit(benchmark::kMillisecond)->Repetitions(5)->ReportAggregatesOnly(true);
 
 void BM_StageWatershedLabels(benchmark::State& state) {
+  const auto& in = stage_inputs();
   pp::LabelImage labels;
-  for (auto _ : state) {
-    pp::watershed_segments(pile_frame(), stage_inputs().view, stage_inputs().mask, pp::WatershedOptions{}, labels);
-    benchmark::DoNotOptimize(labels.data.data());
-  }
+  run_stage(state, [&] { pp::watershed_segments(pile_frame(), in.view, in.mask, pp::WatershedOptions{}, labels); return labels.data.data(); });
 }
 BENCHMARK(BM_StageWatershedLabels)->Unit(benchmark::kMillisecond)->Repetitions(5)->ReportAggregatesOnly(true);
 
 void BM_StageFootprints(benchmark::State& state) {
   const bool watershed = state.range(0) == 1;
   const auto& labels = watershed ? stage_inputs().watershed : stage_inputs().clusters;
-  for (auto _ : state)
-    benchmark::DoNotOptimize(pp::objects_from_labels(pile_frame(), stage_inputs().view, labels, pp::FootprintOptions{}));
+  run_stage(state, [&] { return pp::objects_from_labels(pile_frame(), stage_inputs().view, labels, pp::FootprintOptions{}); });
 }
 // Arg: 0 = on the depth clusters, 1 = on the watershed segments.
 BENCHMARK(BM_StageFootprints)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->Repetitions(5)->ReportAggregatesOnly(true);
