@@ -5,6 +5,10 @@
 # no C++ headers and its C API has no per-segment distance; one GEOSDistance per pad costs
 # ~1 us, more than the whole per-pad budget). Only CGAL's header-only Simple_cartesian kernel is
 # used, so the library does not take CGAL::CGAL's -frounding-math (which slows all of it).
+# The finger-collision filter and the interference ranker share one frame's geometry
+# (src/scene_geometry.*): a pad's overlap with an object is decided by envelopes and CGAL
+# point-in-polygon / segment distances where those are exact, by GEOS's prepared intersects
+# otherwise (detail::apply_finger_collision_filter_reference keeps the all-GEOS filter).
 find_package(GEOS 3.10 REQUIRED)
 find_package(CGAL REQUIRED)
 get_target_property(PILEGRASP_CGAL_INCLUDE CGAL::CGAL INTERFACE_INCLUDE_DIRECTORIES)
