@@ -65,9 +65,16 @@ void remove_small_components(cv::Mat& mask, int min_area) {
   const int n = cv::connectedComponents(mask, labels, 8, CV_32S);
   scratch.area.assign(static_cast<std::size_t>(n), 0);
   int* area = scratch.area.data();  // one thread-local lookup, not one per pixel
+  // Counted run by run, skipping the background (label 0): no store-to-load chain through
+  // area[] along a row of one label.
   for (int v = 0; v < mask.rows; ++v) {
     const auto* l = labels.ptr<int>(v);
-    for (int u = 0; u < mask.cols; ++u) ++area[l[u]];
+    for (int u = 0; u < mask.cols;) {
+      const int label = l[u];
+      const int begin = u;
+      while (u < mask.cols && l[u] == label) ++u;
+      if (label != 0) area[label] += u - begin;
+    }
   }
   // Label 0 is the background (already 0 in the mask).
   if (std::none_of(area + 1, area + n, [&](int a) { return a < min_area; })) return;
@@ -117,9 +124,10 @@ void extract_object_mask(const RgbdFrame& frame, const TableView& view, const Ex
       any = mark_height_band(zs, w, lo, hi, m);
     }
     if (!any) continue;
-    int first = 0, last = w - 1;
-    while (!m[first]) ++first;
-    while (!m[last]) --last;
+    // The row's first and last candidate (every value is 0 or 255), with the C library's
+    // vectorised byte search.
+    const int first = static_cast<int>(static_cast<const std::uint8_t*>(std::memchr(m, 255, static_cast<std::size_t>(w))) - m);
+    const int last = static_cast<int>(static_cast<const std::uint8_t*>(memrchr(m, 255, static_cast<std::size_t>(w))) - m);
     x0 = std::min(x0, first);
     x1 = std::max(x1, last);
     if (y0 < 0) y0 = v;
