@@ -4,6 +4,8 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdio>
+#include <cstdlib>
 #include <cmath>
 #include <numeric>
 #include <random>
@@ -27,6 +29,46 @@ Pose top_down(const Vec3& position, double yaw) {
   t.linear() = r;
   t.translation() = position;
   return Pose::from_isometry(t);
+}
+
+/// PILEGRASP_SIM_TRACE_GUARD=1 prints, at every force-guarded stop, what the hand touched
+/// (stderr; a diagnostic for failed grasps, off by default).
+bool guard_trace_enabled() {
+  static const bool on = [] {
+    const char* e = std::getenv("PILEGRASP_SIM_TRACE_GUARD");
+    return e != nullptr && *e != '\0' && *e != '0';
+  }();
+  return on;
+}
+
+void trace_guard_stop(const SimWorld& w, const Pose& target, const Pose& reached) {
+  const mjData* d = w.d;
+  const Eigen::Isometry3d hand = [&] {
+    Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
+    t.translation() = Vec3(d->xpos[3 * w.hand_body], d->xpos[3 * w.hand_body + 1], d->xpos[3 * w.hand_body + 2]);
+    t.linear() = Eigen::Quaterniond(d->xquat[4 * w.hand_body], d->xquat[4 * w.hand_body + 1], d->xquat[4 * w.hand_body + 2],
+                                    d->xquat[4 * w.hand_body + 3]).toRotationMatrix();
+    return t;
+  }();
+  std::ostringstream s;
+  s.precision(4);
+  s << "guard_stop target_z " << target.position.z() << " stop_z " << reached.position.z() << " xy " << reached.position.x() << ","
+    << reached.position.y();
+  for (int c = 0; c < d->ncon; ++c) {
+    const mjContact& con = d->contact[c];
+    const int g1 = con.geom1, g2 = con.geom2;
+    const bool h1 = w.look[static_cast<std::size_t>(g1)].object_id == -2;
+    const bool h2 = w.look[static_cast<std::size_t>(g2)].object_id == -2;
+    if (h1 == h2) continue;
+    const int hand_geom = h1 ? g1 : g2, other = h1 ? g2 : g1;
+    const char* hn = mj_id2name(w.m, mjOBJ_GEOM, hand_geom);
+    const char* on = mj_id2name(w.m, mjOBJ_GEOM, other);
+    const Vec3 local = hand.inverse() * Vec3(con.pos[0], con.pos[1], con.pos[2]);
+    s << " | " << (hn ? hn : "?") << " ~ " << (on ? on : "?") << " (obj " << w.look[static_cast<std::size_t>(other)].object_id
+      << ") at hand " << local.x() << "," << local.y() << "," << local.z() << " world " << con.pos[0] << "," << con.pos[1] << ","
+      << con.pos[2] << " dist " << con.dist;
+  }
+  std::fprintf(stderr, "%s\n", s.str().c_str());
 }
 
 /// Distance travelled at time t along a trapezoidal profile of length L.
@@ -562,6 +604,7 @@ Status SimCell::move_tool(const Pose& requested, double speed, double accelerati
         for (int k = 0; k < 3; ++k) d->mocap_pos[3 * w.mocap_id + k] = d->xpos[3 * w.hand_body + k];
         for (int k = 0; k < 4; ++k) d->mocap_quat[4 * w.mocap_id + k] = d->xquat[4 * w.hand_body + k];
         reached.position = Vec3(d->xpos[3 * w.hand_body], d->xpos[3 * w.hand_body + 1], d->xpos[3 * w.hand_body + 2]);
+        if (guard_trace_enabled()) trace_guard_stop(w, target, reached);
         break;
       }
       if (settings_.protective_stop_force > 0 && along > settings_.protective_stop_force) {
