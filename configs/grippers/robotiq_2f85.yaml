@@ -11,4 +11,5 @@ max_grip_force: 200.0        # N per finger (paper Fig. 8; datasheet 20-235 N)
 friction_coefficient: 0.6    # pad Coulomb friction (paper Fig. 8)
 moment_friction_coefficient: 0.012  # m, soft-finger torsional friction per newton
 approach_clearance: 0.005    # m, pads are placed this far outside their contacts
+opening_margin: 0.005        # m per side, the fingers open this much wider (contour error)
 interference_distance: 0.015 # m, the paper's "gripper width": finger thickness + clearance

@@ -435,6 +435,7 @@ GripperDescription gripper_from_params(const Parameters& p) {
   g.friction_coefficient = p.get_double("friction_coefficient");
   g.moment_friction_coefficient = p.get_double("moment_friction_coefficient");
   g.approach_clearance = p.get_double("approach_clearance");
+  g.opening_margin = p.get_double("opening_margin");
   const double interference = p.get_double("interference_distance");
   // Negative = the default: finger thickness + clearance.
   g.interference_distance = interference >= 0 ? interference : g.finger_thickness + g.approach_clearance;
@@ -474,6 +475,7 @@ ParamSchema gripper_description_schema() {
       ParamBuilder("friction_coefficient").number(0.6).range(0.0, 10.0).unit("1").doc("Coulomb friction of the pads"),
       ParamBuilder("moment_friction_coefficient").number(0.012).range(0.0, 1.0).unit("m").doc("soft-finger moment limit per newton of normal force"),
       ParamBuilder("approach_clearance").number(0.005).range(0.0, 0.2).unit("m").doc("pads are placed this far outside their contacts"),
+      ParamBuilder("opening_margin").number(0.005).range(0.0, 0.05).unit("m").doc("the fingers open this much wider per side than the pads' planned placement; the collision filter checks that far out"),
       ParamBuilder("interference_distance").number(-1.0).range(-1.0, 1.0).unit("m").doc("paper's gripper width of the interference matrix; negative = finger_thickness + approach_clearance"),
   };
 }

@@ -52,12 +52,11 @@ Status PickLoop::execute(const ChosenGrasp& chosen, AttemptRecord& record) {
   auto at_height = [](Pose p, double z) { p.position.z() = z; return p; };
 
   const Pose grasp = chosen.tool_in_table;
-  // The fingers open 5 mm per side wider than where the planner placed the pads
+  // The fingers open opening_margin per side wider than where the planner placed the pads
   // (approach_clearance outside each contact): contours from a noisy depth image lie a few mm
-  // inside the true outline. Measured on 20 paired piles: without the margin 35 failed grasps
-  // against 23; with it as the planned clearance (10 mm, so the filter checks that placement) 29.
-  constexpr double kExtraOpening = 0.01;
-  const double open_width = std::min(gripper_.max_stroke, chosen.grasp.width_m + 2 * gripper_.approach_clearance + kExtraOpening);
+  // inside the true outline. The finger-collision filter checks the pads out to that opening.
+  const double open_width =
+      std::min(gripper_.max_stroke, chosen.grasp.width_m + 2 * (gripper_.approach_clearance + gripper_.opening_margin));
   const double v = loop_.speed, a = loop_.acceleration;
   const double grip_speed = 0.1;
 

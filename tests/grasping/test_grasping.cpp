@@ -94,7 +94,7 @@ TEST_CASE("a rectangle gives hypotheses perpendicular to its sides and none acro
       CHECK(h.contacts[0].normal.y() == Approx(-1).margin(kTol));
       CHECK(h.contacts[1].normal.y() == Approx(1).margin(kTol));
     }
-    if (h.width_m > 0.085) ++beyond_stroke;
+    if (h.width_m + 2 * GripperDescription{}.approach_clearance > 0.085) ++beyond_stroke;
     // Grasp pose: height = top - grasp_depth, centroid at half the top height, mass from density.
     CHECK(h.approach_height_m == Approx(0.03).margin(kTol));
     CHECK(h.object_centroid.x() == Approx(0).margin(kTol));
@@ -110,7 +110,7 @@ TEST_CASE("a rectangle gives hypotheses perpendicular to its sides and none acro
   const int rejected = g::apply_stroke_filter(gripper, hyps);
   CHECK(rejected == beyond_stroke);
   for (const auto& h : hyps) {
-    if (h.width_m > gripper.max_stroke) {
+    if (h.width_m + 2 * gripper.approach_clearance > gripper.max_stroke) {
       CHECK(h.rejected_reason.rfind("stroke: width", 0) == 0);
     } else {
       CHECK_FALSE(h.rejected());
@@ -217,6 +217,7 @@ TEST_CASE("a finger that would land on a neighbour is rejected with its reason")
   // Pad 2 of a 0-deg grasp on object 1 spans x in [0.045, 0.055]; object 2 starts at 0.047.
   scene.objects.push_back(object(1, box(0, 0, 0.04, 0.04), 0.05));
   scene.objects.push_back(object(2, box(0.047, 0, 0.087, 0.04), 0.05));
+  scene.gripper.opening_margin = 0;  // pads exactly as placed
   auto hyps = g::sample_parallel_lines(scene.objects[0], {});
   g::apply_stroke_filter(scene.gripper, hyps);
   const int rejected = g::apply_finger_collision_filter(scene, hyps);
@@ -263,10 +264,39 @@ TEST_CASE("the finger-collision filter leaves earlier rejections alone and can t
   CHECK(saw_own);
 }
 
+TEST_CASE("the collision filter checks the pads out to where the opened fingers descend") {
+  // Pad 2 of a 0-deg grasp on object 1 is placed over x in [0.045, 0.055]; the finger opens
+  // opening_margin (5 mm) wider, so it descends over [0.050, 0.060]. A neighbour starting at
+  // x = 0.057 is clear of the placed pad but under the opened finger.
+  Scene scene;
+  scene.objects.push_back(object(1, box(0, 0, 0.04, 0.04), 0.05));
+  scene.objects.push_back(object(2, box(0.057, 0, 0.097, 0.04), 0.05));
+  auto rejected_along_x = [&](double margin) {
+    scene.gripper.opening_margin = margin;
+    auto hyps = g::sample_parallel_lines(scene.objects[0], {});
+    g::apply_stroke_filter(scene.gripper, hyps);
+    g::apply_finger_collision_filter(scene, hyps);
+    int along_x = 0, rejected = 0;
+    for (const auto& h : hyps) {
+      if (!near_angle(h.yaw_rad, 0)) continue;
+      ++along_x;
+      if (h.rejected_reason == "finger_collision: finger 2 overlaps object 2") ++rejected;
+    }
+    REQUIRE(along_x > 0);
+    return std::pair{along_x, rejected};
+  };
+  const auto [with_margin, rejected_with_margin] = rejected_along_x(0.005);
+  CHECK(rejected_with_margin == with_margin);
+  const auto [without_margin, rejected_without_margin] = rejected_along_x(0.0);
+  CHECK(without_margin == with_margin);
+  CHECK(rejected_without_margin == 0);
+}
+
 TEST_CASE("interference scores are signed pad distances, set before the collision filter") {
   Scene scene;
   scene.objects.push_back(object(1, box(0, 0, 0.04, 0.04), 0.05));
   scene.objects.push_back(object(2, box(0.047, 0, 0.087, 0.04), 0.05));
+  scene.gripper.opening_margin = 0;  // pads exactly as placed, for the hand-computed distances
   auto hyps = g::sample_parallel_lines(scene.objects[0], {});
   g::apply_stroke_filter(scene.gripper, hyps);
   g::apply_finger_collision_filter(scene, hyps);
@@ -435,18 +465,20 @@ TEST_CASE("finger pads sit outside their contacts along the closing direction") 
   h.approach_height_m = 0.03;
   GripperDescription gripper;
   gripper.approach_clearance = 0.005;
+  gripper.opening_margin = 0.004;
   gripper.finger_thickness = 0.01;
   gripper.finger_width = 0.022;
   const g::FingerPads pads = g::finger_pads(h, gripper);
   double xmin = 1, xmax = -1, ymax = -1;
   for (const auto& p : pads.footprints[0]) { xmin = std::min(xmin, p.x()); xmax = std::max(xmax, p.x()); ymax = std::max(ymax, p.y()); }
-  CHECK(xmin == Approx(-0.015).margin(kTol));
+  // From the placement (5 mm out) to the opened finger's outer face (5 + 4 + 10 mm out).
+  CHECK(xmin == Approx(-0.019).margin(kTol));
   CHECK(xmax == Approx(-0.005).margin(kTol));
   CHECK(ymax == Approx(0.011).margin(kTol));
   xmin = 1; xmax = -1;
   for (const auto& p : pads.footprints[1]) { xmin = std::min(xmin, p.x()); xmax = std::max(xmax, p.x()); }
   CHECK(xmin == Approx(0.045).margin(kTol));
-  CHECK(xmax == Approx(0.055).margin(kTol));
+  CHECK(xmax == Approx(0.059).margin(kTol));
   CHECK(pads.bottom_z == 0.03);
 }
 
@@ -459,12 +491,18 @@ TEST_CASE("the shipped gripper descriptions load and drive the stroke filter") {
   CHECK(robotiq.interference_distance == Approx(robotiq.finger_thickness + robotiq.approach_clearance));
   CHECK(franka.name == "franka_hand");
   CHECK(franka.max_stroke == 0.080);
-  // An 82 mm chord fits the 2F-85 but not the Franka Hand.
-  std::vector<GraspHypothesis> hyps(1);
-  hyps[0].width_m = 0.082;
-  CHECK(g::apply_stroke_filter(robotiq, hyps) == 0);
-  CHECK(g::apply_stroke_filter(franka, hyps) == 1);
-  CHECK(hyps[0].rejected_reason == "stroke: width 0.0820 m exceeds max_stroke 0.0800 m");
+  // A 74 mm chord fits the 2F-85 with its pads' clearance (74 + 2 x 5 mm) but not the Franka
+  // Hand; an 82 mm one exceeds the Franka Hand's stroke outright.
+  std::vector<GraspHypothesis> hyps(2);
+  hyps[0].width_m = 0.074;
+  hyps[1].width_m = 0.082;
+  CHECK(g::apply_stroke_filter(robotiq, hyps) == 1);
+  CHECK_FALSE(hyps[0].rejected());
+  CHECK(hyps[1].rejected_reason == "stroke: width 0.0820 m plus approach_clearance 0.0050 m each side exceeds max_stroke 0.0850 m");
+  hyps[1].rejected_reason.clear();
+  CHECK(g::apply_stroke_filter(franka, hyps) == 2);
+  CHECK(hyps[0].rejected_reason == "stroke: width 0.0740 m plus approach_clearance 0.0050 m each side exceeds max_stroke 0.0800 m");
+  CHECK(hyps[1].rejected_reason == "stroke: width 0.0820 m exceeds max_stroke 0.0800 m");
 }
 
 TEST_CASE("the plugin library exports every step and runs them through the interfaces") {
@@ -715,6 +753,7 @@ TEST_CASE("a pad overlapping two objects scores minus the larger penetration") {
   const DetectedObject shallow = object(2, box(0.04, -0.1, 0.046, 0.2), 0.05);
   const DetectedObject deep = object(3, box(0.048, -0.1, 0.2, 0.2), 0.05);
   Scene both, only_shallow, only_deep;
+  for (Scene* s : {&both, &only_shallow, &only_deep}) s->gripper.opening_margin = 0;  // pads as placed
   both.objects = {grasped, shallow, deep};
   only_shallow.objects = {grasped, shallow};
   only_deep.objects = {grasped, deep};

@@ -184,6 +184,9 @@ struct GripperDescription {
   double friction_coefficient = 0.6;
   double moment_friction_coefficient = 0.012;  ///< m
   double approach_clearance = 0.005;    ///< m, pad placed this far outside its contact
+  /// m per side: the fingers open this much beyond the planned pad placement, for contours
+  /// that lie inside the true outline; the collision filter checks the pads out to there.
+  double opening_margin = 0.005;
   double interference_distance = 0.015; ///< m, paper's "gripper width" of the interference matrix
 };
 

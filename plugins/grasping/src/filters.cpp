@@ -46,8 +46,12 @@ std::string collision_reason(int finger, bool own_object, int object_id) {
 
 }  // namespace
 
+double opening_width(const GraspHypothesis& grasp, const GripperDescription& gripper) {
+  return grasp.width_m + 2 * gripper.approach_clearance;
+}
+
 bool within_stroke(const GraspHypothesis& grasp, const GripperDescription& gripper) {
-  return grasp.width_m <= gripper.max_stroke && grasp.width_m >= gripper.min_stroke;
+  return opening_width(grasp, gripper) <= gripper.max_stroke && grasp.width_m >= gripper.min_stroke;
 }
 
 int apply_stroke_filter(const GripperDescription& gripper, std::vector<GraspHypothesis>& hypotheses) {
@@ -56,6 +60,13 @@ int apply_stroke_filter(const GripperDescription& gripper, std::vector<GraspHypo
     if (g.rejected()) continue;
     if (g.width_m > gripper.max_stroke) {
       g.rejected_reason = "stroke: width " + metres(g.width_m) + " m exceeds max_stroke " + metres(gripper.max_stroke) + " m";
+      ++rejected;
+    } else if (opening_width(g, gripper) > gripper.max_stroke) {
+      // The pads would stop short of their placement and land on the object's own rim
+      // (measured: the tape roll grasped across its outer diameter).
+      g.rejected_reason = "stroke: width " + metres(g.width_m) + " m plus approach_clearance " +
+                          metres(gripper.approach_clearance) + " m each side exceeds max_stroke " +
+                          metres(gripper.max_stroke) + " m";
       ++rejected;
     } else if (g.width_m < gripper.min_stroke) {
       g.rejected_reason = "stroke: width " + metres(g.width_m) + " m is below min_stroke " + metres(gripper.min_stroke) + " m";
@@ -70,7 +81,8 @@ detail::PadCorners detail::pad_corners(const GraspHypothesis& grasp, const Gripp
   const Eigen::Vector2d across(-d.y(), d.x());
   const double half_w = 0.5 * gripper.finger_width;
   const double near = gripper.approach_clearance;
-  const double far = gripper.approach_clearance + gripper.finger_thickness;
+  // Out to where the opened finger's outer face descends (opening_margin beyond the placement).
+  const double far = gripper.approach_clearance + gripper.opening_margin + gripper.finger_thickness;
   const Eigen::Vector2d c1 = grasp.contacts[0].position.head<2>();
   const Eigen::Vector2d c2 = grasp.contacts[1].position.head<2>();
   // Pad 1 lies behind contact 1 (towards -d), pad 2 beyond contact 2 (towards +d); both

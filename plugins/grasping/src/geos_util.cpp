@@ -219,7 +219,7 @@ std::size_t SceneShapes::row(int object_id, const std::string& who, int hypothes
 }
 
 double pad_reach(const GripperDescription& gripper) {
-  return std::hypot(gripper.approach_clearance + gripper.finger_thickness, 0.5 * gripper.finger_width);
+  return std::hypot(gripper.approach_clearance + gripper.opening_margin + gripper.finger_thickness, 0.5 * gripper.finger_width);
 }
 
 namespace {

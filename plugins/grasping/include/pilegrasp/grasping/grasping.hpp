@@ -26,7 +26,11 @@ struct ParallelLinesOptions {
 std::vector<GraspHypothesis> sample_parallel_lines(const DetectedObject& object,
                                                    const ParallelLinesOptions& options);
 
-/// min_stroke <= width <= max_stroke (the paper's 85 mm test).
+/// The opening the pads' placement needs: the grasp's width plus `approach_clearance` each side.
+double opening_width(const GraspHypothesis& grasp, const GripperDescription& gripper);
+
+/// min_stroke <= width and opening_width <= max_stroke: the paper's 85 mm test, with the pads'
+/// clearance (fingers that cannot open clear of the contacts land on the object's rim).
 bool within_stroke(const GraspHypothesis& grasp, const GripperDescription& gripper);
 
 /// Rejects (with reason "stroke: ...") every not-yet-rejected hypothesis outside the stroke.
@@ -34,8 +38,9 @@ bool within_stroke(const GraspHypothesis& grasp, const GripperDescription& gripp
 int apply_stroke_filter(const GripperDescription& gripper, std::vector<GraspHypothesis>& hypotheses);
 
 /// Footprints (table-frame XY, counter-clockwise) of the two finger pads, each placed
-/// `approach_clearance` outside its contact along the closing direction; the pads' bottom is
-/// at the grasp height. footprints[0] belongs to contact 1.
+/// `approach_clearance` outside its contact along the closing direction and reaching
+/// `opening_margin` beyond its own thickness (where the opened finger descends); the pads'
+/// bottom is at the grasp height. footprints[0] belongs to contact 1.
 struct FingerPads {
   std::array<Polygon2d, 2> footprints;
   double bottom_z = 0.0;
