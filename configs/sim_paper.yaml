@@ -37,13 +37,17 @@ pipeline:
   # (simulated) object: a pad must not land on the grasped object's own bulge (off-centre chords
   # across a disc or a ring's outer wall: the pads came down on the tape roll every time), and
   # its push must stay inside the contact's friction cone (diagonal chords of a long object).
+  # The cheap checks first (a hypothesis keeps the reason of the first filter that drops it),
+  # then the pad collisions and the inverse kinematics. field_of_view: a pad must descend where
+  # the camera has looked (objects cut by the image border failed every grasp, docs/results.md).
   filters:
     - plugin: stroke
+    - plugin: friction_cone
+    - plugin: field_of_view
     - plugin: finger_collision
       params:
         include_own_object: true
     - plugin: reachability
-    - plugin: friction_cone
 devices:
   cell:
     plugin: sim_mujoco

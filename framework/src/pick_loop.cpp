@@ -138,6 +138,9 @@ RunSummary PickLoop::run(const RunObserver& observer) {
   const auto deadline = std::chrono::milliseconds(static_cast<long>(std::max(1.0, loop_.wait_for_objects_s * 1000.0)));
   int successes = 0;
   int empty_frames = 0;
+  // The table is clear when no object is left on it, inside the workspace or beside it (an
+  // object pushed past the edge is still seen and picked, and counts as left if it stays).
+  auto table_clear = [](const GroundTruth& t) { return t.objects_in_workspace.empty() && t.objects_out_of_workspace.empty(); };
   auto finish = [&](StopReason reason, std::string message) {
     summary.stop_reason = reason;
     summary.stop_message = std::move(message);
@@ -185,7 +188,7 @@ RunSummary PickLoop::run(const RunObserver& observer) {
     if (plan.scene.objects.empty()) {
       if (++empty_frames < loop_.max_empty_frames) continue;
       auto truth = devices_.cell->ground_truth();
-      const bool nothing_left = !truth || truth->objects_in_workspace.empty();
+      const bool nothing_left = !truth || table_clear(*truth);
       finish(nothing_left ? StopReason::Cleared : StopReason::NoObjects,
              nothing_left ? "no objects remain" : "objects remain but none is detected");
       break;
@@ -231,7 +234,7 @@ RunSummary PickLoop::run(const RunObserver& observer) {
                  rec.grasp.grasp.yaw_rad, rec.grasp.grasp.width_m, rec.index_name, rec.grasp.index.value, to_string(rec.outcome));
     attempts_.push_back(rec);
     if (observer.on_attempt) observer.on_attempt(rec, plan);
-    if (auto truth = devices_.cell->ground_truth(); truth && truth->objects_in_workspace.empty()) {
+    if (auto truth = devices_.cell->ground_truth(); truth && table_clear(*truth)) {
       finish(StopReason::Cleared, "no objects remain");
       break;
     }

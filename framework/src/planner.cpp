@@ -144,7 +144,16 @@ PlanResult Planner::plan(const RgbdFrame& frame, const std::function<bool(const 
   }
   r.timings_ms.change = ms_since(t);
 
-  r.scene.frame = nullptr;  // set by the caller if it keeps the frame alive
+  // The filters and the ranker see the frame (e.g. the field-of-view filter projects into it),
+  // with the camera-to-table transform the segmenter used; the result does not keep it: the
+  // caller sets it again if it keeps the frame alive.
+  std::optional<RgbdFrame> frame_with_table;
+  if (!frame.has_camera_to_table && r.camera_to_table) {
+    frame_with_table = frame;  // rare: an uncalibrated camera whose table plane was fitted
+    frame_with_table->camera_to_table = *r.camera_to_table;
+    frame_with_table->has_camera_to_table = true;
+  }
+  r.scene.frame = frame_with_table ? &*frame_with_table : &frame;
   r.scene.objects = std::move(objects);
   r.scene.gripper = gripper_;
   r.scene.reachable = reachable;
@@ -253,6 +262,7 @@ PlanResult Planner::plan(const RgbdFrame& frame, const std::function<bool(const 
     }
   }
   r.timings_ms.robustness = ms_since(t);
+  r.scene.frame = nullptr;
   if (!r.chosen) {
     if (r.scene.objects.empty()) r.reason = "no objects detected";
     else {

@@ -14,7 +14,7 @@ find_package(CGAL REQUIRED)
 get_target_property(PILEGRASP_CGAL_INCLUDE CGAL::CGAL INTERFACE_INCLUDE_DIRECTORIES)
 
 pilegrasp_add_algorithm_library(pilegrasp_grasping
-  SOURCES src/geos_util.cpp src/scene_geometry.cpp src/parallel_lines.cpp src/filters.cpp src/interference.cpp
+  SOURCES src/geos_util.cpp src/scene_geometry.cpp src/parallel_lines.cpp src/filters.cpp src/field_of_view.cpp src/interference.cpp
   PRIVATE_LIBS GEOS::geos_c
   INCLUDE ${CMAKE_CURRENT_SOURCE_DIR}/include)
 

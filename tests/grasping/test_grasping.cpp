@@ -292,6 +292,50 @@ TEST_CASE("the collision filter checks the pads out to where the opened fingers 
   CHECK(rejected_without_margin == 0);
 }
 
+TEST_CASE("fingers that would descend outside the camera's view are rejected with their reason") {
+  // A Kinect-like camera 0.7 m above the table, looking straight down: image v grows towards
+  // -y, and the bottom image row sees y = -0.306 m at the pads' 3 cm bottom height.
+  RgbdFrame frame;
+  frame.intrinsics = {640, 480, 525.0, 525.0, 319.5, 239.5};
+  Eigen::Matrix4d camera_to_table = Eigen::Matrix4d::Identity();
+  camera_to_table.block<3, 3>(0, 0) = Eigen::AngleAxisd(std::numbers::pi, Eigen::Vector3d::UnitX()).toRotationMatrix();
+  camera_to_table(2, 3) = 0.7;
+  frame.camera_to_table = camera_to_table;
+  frame.has_camera_to_table = true;
+  auto filtered = [&](const Polygon2d& outline, const RgbdFrame* f) {
+    Scene scene;
+    scene.frame = f;
+    scene.objects.push_back(object(1, outline, 0.05));
+    auto hyps = sample_all(scene);
+    g::apply_stroke_filter(scene.gripper, hyps);
+    const int rejected = g::apply_field_of_view_filter(scene, hyps);
+    return std::pair{hyps, rejected};
+  };
+  // In the middle of the view: nothing is rejected.
+  CHECK(filtered(box(-0.02, -0.02, 0.02, 0.02), &frame).second == 0);
+  // Lying against the image's bottom edge (y = -0.30 .. -0.26): the pad behind the lower contact
+  // of every grasp along y reaches y = -0.32; grasps along x near the far side stay in view.
+  const Polygon2d at_edge = box(-0.02, -0.30, 0.02, -0.26);
+  const auto [hyps, rejected] = filtered(at_edge, &frame);
+  int along_y = 0, along_x_kept = 0;
+  for (const auto& h : hyps) {
+    if (h.rejected_reason.rfind("stroke", 0) == 0) continue;
+    if (near_angle(h.yaw_rad, 90)) {
+      ++along_y;
+      CHECK(h.rejected_reason == "field_of_view: finger 1 descends outside the camera's view (unobserved space)");
+    }
+    if (near_angle(h.yaw_rad, 0) && !h.rejected()) {
+      ++along_x_kept;
+      CHECK(h.centre.y() > -0.3056 + 0.011);  // its pads, 11 mm to each side, stay in the view
+    }
+  }
+  CHECK(along_y > 0);
+  CHECK(along_x_kept > 0);
+  CHECK(rejected > along_y);
+  // Without a frame (pure geometry) the filter has nothing to check.
+  CHECK(filtered(at_edge, nullptr).second == 0);
+}
+
 TEST_CASE("interference scores are signed pad distances, set before the collision filter") {
   Scene scene;
   scene.objects.push_back(object(1, box(0, 0, 0.04, 0.04), 0.05));

@@ -79,6 +79,23 @@ class FingerCollisionFilter final : public pilegrasp::GraspFilter {
   grasping::FingerCollisionOptions options_;
 };
 
+class FieldOfViewFilter final : public pilegrasp::GraspFilter {
+ public:
+  static ParamSchema schema() {
+    return {ParamBuilder("border_px").number(2.0).range(0.0, 100.0).unit("px")
+                .doc("finger pads must project at least this far inside the image border")};
+  }
+
+ protected:
+  void do_configure(const Parameters& p) override { options_.border_px = p.get_double("border_px"); }
+  void do_apply(const Scene& scene, std::vector<GraspHypothesis>& h) override {
+    grasping::apply_field_of_view_filter(scene, h, options_);
+  }
+
+ private:
+  grasping::FieldOfViewOptions options_;
+};
+
 class ReachabilityFilter final : public pilegrasp::GraspFilter {
  public:
   static ParamSchema schema() { return {}; }
@@ -133,6 +150,8 @@ PILEGRASP_PLUGIN_LIBRARY(
         "stroke", "1.0.0", "drops pairs wider than max_stroke or narrower than min_stroke (paper 4.3)"),
     pilegrasp::make_plugin_entry<FingerCollisionFilter>(
         "finger_collision", "1.0.0", "drops grasps whose finger pads land on a neighbouring object (paper 4.3)"),
+    pilegrasp::make_plugin_entry<FieldOfViewFilter>(
+        "field_of_view", "1.0.0", "drops grasps whose finger pads descend outside the camera's view (unobserved space)"),
     pilegrasp::make_plugin_entry<ReachabilityFilter>(
         "reachability", "1.0.0", "drops grasps whose tool pose the cell's inverse kinematics cannot reach"),
     pilegrasp::make_plugin_entry<FrictionConeFilter>(

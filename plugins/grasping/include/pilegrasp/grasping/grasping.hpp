@@ -62,6 +62,17 @@ struct FingerCollisionOptions {
 int apply_finger_collision_filter(const Scene& scene, std::vector<GraspHypothesis>& hypotheses,
                                   const FingerCollisionOptions& options = {});
 
+struct FieldOfViewOptions {
+  /// px. Pads must project at least this far inside the image border.
+  double border_px = 2.0;
+};
+/// Rejects ("field_of_view: finger K descends outside the camera's view") hypotheses whose pad
+/// footprint, at its bottom or at the top of its length, projects outside the image: the scene
+/// there is unobserved (an object cut by the image border is larger than its contour). Needs
+/// scene.frame with its camera_to_table; without one it rejects nothing.
+int apply_field_of_view_filter(const Scene& scene, std::vector<GraspHypothesis>& hypotheses,
+                               const FieldOfViewOptions& options = {});
+
 /// Rejects ("reachability: ...") hypotheses whose top-down tool pose (grasp_tool_pose)
 /// scene.reachable refuses. Without scene.reachable nothing is rejected.
 int apply_reachability_filter(const Scene& scene, std::vector<GraspHypothesis>& hypotheses);

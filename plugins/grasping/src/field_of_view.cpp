@@ -1,0 +1,67 @@
+// Field-of-view filter: a finger must descend where the camera has looked. Beyond the image
+// border the scene is unobserved: an object cut by the border has a straight false edge there,
+// and its pads land on the part the camera did not see (measured: a sponge and an eraser lying
+// across the image edge failed every grasp, the pads on their unseen halves).
+#include <pilegrasp/grasping/grasping.hpp>
+#include <pilegrasp/status.hpp>
+
+#include <cmath>
+#include <optional>
+#include <string>
+
+namespace pilegrasp::grasping {
+
+namespace {
+
+/// Pixel of a table-frame point, or nullopt behind the camera.
+std::optional<Eigen::Vector2d> project(const Eigen::Isometry3d& table_to_camera, const CameraIntrinsics& k,
+                                       const Eigen::Vector3d& p_table) {
+  const Eigen::Vector3d p = table_to_camera * p_table;
+  if (!(p.z() > 1e-6)) return std::nullopt;
+  return Eigen::Vector2d(k.fx * p.x() / p.z() + k.cx, k.fy * p.y() / p.z() + k.cy);
+}
+
+}  // namespace
+
+int apply_field_of_view_filter(const Scene& scene, std::vector<GraspHypothesis>& hypotheses,
+                               const FieldOfViewOptions& options) {
+  if (!(options.border_px >= 0) || !std::isfinite(options.border_px))
+    throw InputError("field_of_view: border_px must be finite and >= 0, is " + std::to_string(options.border_px));
+  if (!scene.frame) return 0;  // pure-geometry scenes have no camera
+  const RgbdFrame& frame = *scene.frame;
+  if (!frame.has_camera_to_table) return 0;  // the planner passes a frame with the transform it used
+  const CameraIntrinsics& k = frame.intrinsics;
+  if (k.width <= 0 || k.height <= 0 || !(k.fx > 0) || !(k.fy > 0))
+    throw InputError("field_of_view: the frame's intrinsics are invalid (" + std::to_string(k.width) + " x " +
+                     std::to_string(k.height) + " px)");
+  const Eigen::Isometry3d table_to_camera = Eigen::Isometry3d(frame.camera_to_table).inverse();
+  const double lo_u = options.border_px, hi_u = k.width - 1 - options.border_px;
+  const double lo_v = options.border_px, hi_v = k.height - 1 - options.border_px;
+  int rejected = 0;
+  for (auto& g : hypotheses) {
+    if (g.rejected()) continue;
+    const FingerPads pads = finger_pads(g, scene.gripper);
+    // The pad's footprint at its bottom and at the top of its length: the column it descends through.
+    for (std::size_t f = 0; f < 2 && !g.rejected(); ++f) {
+      for (const double z : {pads.bottom_z, pads.bottom_z + scene.gripper.finger_depth}) {
+        bool outside = false;
+        for (const Eigen::Vector2d& corner : pads.footprints[f]) {
+          const auto px = project(table_to_camera, k, Eigen::Vector3d(corner.x(), corner.y(), z));
+          if (!px || px->x() < lo_u || px->x() > hi_u || px->y() < lo_v || px->y() > hi_v) {
+            outside = true;
+            break;
+          }
+        }
+        if (outside) {
+          g.rejected_reason = "field_of_view: finger " + std::to_string(f + 1) +
+                              " descends outside the camera's view (unobserved space)";
+          ++rejected;
+          break;
+        }
+      }
+    }
+  }
+  return rejected;
+}
+
+}  // namespace pilegrasp::grasping
