@@ -92,6 +92,9 @@ Status PickLoop::execute(const ChosenGrasp& chosen, AttemptRecord& record) {
     drop.position = bin;
     drop.position.z() = std::max(bin.z(), loop_.lift_height);
     if (auto s = arm.move_to(in_base(drop), v, a); !s) return s;
+    // An object that slipped out on the way has let the fingers close: the robot knows this
+    // grasp failed (its planner then avoids it), as a real gripper's object detection tells.
+    if (auto st = gripper.status(); st && !st->object_detected) record.gripper_holding = false;
     if (auto s = gripper.move(open_width, grip_speed, gripper_.max_grip_force); !s) return s;
     // Retreat upwards after the release: the object falls into the bin meanwhile, so the
     // outcome below sees it there and not in mid-air beside the workspace.

@@ -38,7 +38,7 @@ struct AttemptRecord {
   double plan_ms = 0.0;
   double execute_s = 0.0;
   std::string message;  ///< fault text for Aborted
-  bool gripper_holding = false;  ///< the gripper's own object detection after the lift
+  bool gripper_holding = false;  ///< the gripper's own object detection after the lift and at the drop point
   int hypotheses_regenerated = 0;
   int hypotheses_reused = 0;
   /// Planned with `pipeline.fallback_segmenter`: the main segmentation left no feasible grasp.
