@@ -213,3 +213,26 @@ TEST_CASE("pick loop: after a failed grasp the retry policy tries another object
   CHECK(short_memory.attempts[1].target_object != short_memory.attempts[0].target_object);
   CHECK(short_memory.attempts[2].target_object == short_memory.attempts[0].target_object);
 }
+
+TEST_CASE("pick loop: an object lost on the way to the bin is a failed grasp the planner knows of") {
+  // The first lifted object slips out above the bin (the gripper's object detection says so) and
+  // falls back. The attempt fails; with the retry policy the next attempt goes to another object,
+  // as after a grasp that lifted nothing.
+  auto r = run_loop({"devices.gripper.params.drop_first=1", "loop.failure_memory=4"});
+  REQUIRE(r.attempts.size() == 4);
+  CHECK(r.attempts[0].outcome == AttemptOutcome::None);
+  CHECK_FALSE(r.attempts[0].gripper_holding);
+  CHECK(r.attempts[1].target_object != r.attempts[0].target_object);
+  CHECK(r.attempts[3].target_object == r.attempts[0].target_object);
+  CHECK(r.summary.removed == 3);
+  CHECK(r.summary.cleared);
+}
+
+TEST_CASE("pick loop: objects beside the workspace are picked before the run counts as cleared") {
+  auto r = run_loop({"devices.cell.params.beside_workspace=1"});
+  CHECK(r.summary.stop_reason == StopReason::Cleared);
+  CHECK(r.summary.objects == 3);
+  CHECK(r.summary.removed == 3);
+  CHECK(r.summary.attempts == 3);
+  CHECK(r.summary.cleared);
+}

@@ -16,12 +16,14 @@ class ScriptedCell final : public Cell {
  public:
   static ParamSchema schema() {
     return {ParamBuilder("objects").integer(3).range(0, 10).unit("1").doc("objects in the pile"),
-            ParamBuilder("invisible").boolean(false).doc("camera sees nothing (objects remain)")};
+            ParamBuilder("invisible").boolean(false).doc("camera sees nothing (objects remain)"),
+            ParamBuilder("beside_workspace").integer(0).range(0, 10).unit("1")
+                .doc("the last N objects lie beside the workspace (seen and picked, reported outside it)")};
   }
   Eigen::Isometry3d table_to_base() const override { return Eigen::Isometry3d::Identity(); }
   std::optional<GroundTruth> ground_truth() const override {
     GroundTruth t;
-    for (int k : present_) t.objects_in_workspace.push_back(k);
+    for (int k : present_) (k >= n_ - beside_ ? t.objects_out_of_workspace : t.objects_in_workspace).push_back(k);
     t.lifted_last_attempt.assign(lifted_.begin(), lifted_.end());
     t.object_at = [this](double x, double) -> std::optional<int> {
       int k = test_world::object_at_x(x);
@@ -41,6 +43,7 @@ class ScriptedCell final : public Cell {
   void do_configure(const Parameters& p) override {
     n_ = static_cast<int>(p.get_int("objects"));
     invisible_ = p.get_bool("invisible");
+    beside_ = static_cast<int>(p.get_int("beside_workspace"));
     do_reset(0);
   }
   Status do_reset(std::uint64_t) override {
@@ -50,6 +53,7 @@ class ScriptedCell final : public Cell {
     return Status::success();
   }
   int n_ = 0;
+  int beside_ = 0;
 };
 
 ScriptedCell& cell_of(const PluginBase& p) {
@@ -110,12 +114,15 @@ class ScriptedGripper final : public Gripper {
  public:
   static ParamSchema schema() {
     return {ParamBuilder("grasps_hold").boolean(true).doc("closing on an object lifts it"),
-            ParamBuilder("fail_first").integer(0).range(0, 1000).unit("1").doc("the first N closes lift nothing")};
+            ParamBuilder("fail_first").integer(0).range(0, 1000).unit("1").doc("the first N closes lift nothing"),
+            ParamBuilder("drop_first").integer(0).range(0, 1000).unit("1")
+                .doc("the first N lifted objects slip out on the way to the bin (fall back on the table)")};
   }
  protected:
   void do_configure(const Parameters& p) override {
     hold_ = p.get_bool("grasps_hold");
     fail_first_ = static_cast<int>(p.get_int("fail_first"));
+    drop_first_ = static_cast<int>(p.get_int("drop_first"));
   }
   Status do_activate() override { return Status::success(); }
   Status do_move(double width, double, double) override {
@@ -130,9 +137,13 @@ class ScriptedGripper final : public Gripper {
     }
     return Status::success();
   }
-  Result<GripperStatus> do_status() override { return GripperStatus{true, false, !cell_of(*this).lifted_.empty(), 0, 0, ""}; }
+  Result<GripperStatus> do_status() override {
+    ScriptedCell& c = cell_of(*this);
+    if (!c.lifted_.empty() && c.tool_.y() > 0.4 && drops_++ < drop_first_) c.lifted_.clear();  // lost on the way
+    return GripperStatus{true, false, !c.lifted_.empty(), 0, 0, ""};
+  }
   bool hold_ = true;
-  int fail_first_ = 0, closes_ = 0;
+  int fail_first_ = 0, closes_ = 0, drop_first_ = 0, drops_ = 0;
 };
 
 class DecodingSegmenter final : public Segmenter {
