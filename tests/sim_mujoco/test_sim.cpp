@@ -5,6 +5,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <random>
 
 #include <optional>
@@ -77,6 +78,65 @@ TEST_CASE("UR5 analytic IK inverts the DH forward kinematics", "[sim][ur5]") {
     ++checked;
   }
   CHECK(checked > 200);
+}
+
+TEST_CASE("ur5_has_solution answers as ur5_inverse does, near limits and singularities too", "[sim][ur5]") {
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> unit(-1.0, 1.0);
+  Ur5Limits narrow;  // +-2 rad: the joint-limit test then drops some branches
+  narrow.joint_min = -2.0;
+  narrow.joint_max = 2.0;
+  int reachable = 0, unreachable = 0, some_branches_dropped = 0;
+  for (int i = 0; i < 4000; ++i) {
+    Eigen::Isometry3d flange = Eigen::Isometry3d::Identity();
+    if (i % 2 == 0) {
+      JointVector q;
+      for (auto& v : q) v = 3.0 * unit(rng);
+      // Every third configuration sits at the edge of a singularity margin (0.05).
+      if (i % 6 == 0) q[4] = (i % 12 == 0 ? kPi : 0.0) + 0.05 + 0.01 * unit(rng);  // wrist
+      if (i % 6 == 2) q[2] = 0.05 + 0.01 * unit(rng);                                // elbow stretched
+      flange = ur5_forward(q);
+      if (i % 6 == 4) {  // wrist centre at the shoulder-offset margin from the base z axis
+        const Eigen::Vector3d wrist = flange.translation() - Ur5Dh{}.d6 * flange.linear().col(2);
+        const Eigen::Vector2d radial = wrist.head<2>().normalized();
+        const double target = Ur5Dh{}.d4 + 0.01 + 0.002 * unit(rng);
+        flange.translation().head<2>() += (target - wrist.head<2>().norm()) * radial;
+      }
+    } else {  // any orientation anywhere within 1.2 m: far poses are out of reach
+      flange.linear() = Eigen::Quaterniond(unit(rng), unit(rng), unit(rng), unit(rng)).normalized().toRotationMatrix();
+      flange.translation() = Eigen::Vector3d(1.2 * unit(rng), 1.2 * unit(rng), 0.1 + 0.8 * unit(rng));
+    }
+    for (const Ur5Limits& limits : {Ur5Limits{}, narrow}) {
+      const auto solutions = ur5_inverse(flange, limits);
+      const bool has = ur5_has_solution(flange, limits);
+      REQUIRE(has == !solutions.empty());
+      (has ? reachable : unreachable)++;
+      if (has && solutions.size() < 8) ++some_branches_dropped;
+    }
+  }
+  CHECK(reachable > 1000);
+  CHECK(unreachable > 1000);
+  CHECK(some_branches_dropped > 500);
+}
+
+TEST_CASE("SimCell::reachable agrees with reach_problem", "[sim][ur5]") {
+  auto cell = make_cell(1, "random:1");
+  int reachable = 0, unreachable = 0;
+  for (double x = -0.4; x <= 0.8; x += 0.05)
+    for (double y = -0.6; y <= 0.6; y += 0.1)
+      for (double z : {0.005, 0.3, 0.7})
+        for (double yaw = 0; yaw < kPi; yaw += kPi / 9) {
+          const Pose tool = top_down({x, y, z}, yaw);
+          const bool ok = cell->reachable(tool);
+          REQUIRE(ok == cell->reach_problem(tool).empty());
+          (ok ? reachable : unreachable)++;
+        }
+  CHECK(reachable > 500);
+  CHECK(unreachable > 500);
+  Pose not_finite = top_down({0.0, 0.0, 0.02});
+  not_finite.position.x() = std::numeric_limits<double>::quiet_NaN();
+  CHECK_FALSE(cell->reachable(not_finite));
+  CHECK(cell->reach_problem(not_finite) == "target is not finite");
 }
 
 TEST_CASE("workspace and bin are reachable, a far grasp is refused", "[sim][ur5]") {

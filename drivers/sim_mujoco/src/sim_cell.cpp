@@ -494,7 +494,7 @@ Eigen::Isometry3d SimCell::flange_in_base(const Pose& tool_in_table) const {
 
 std::string SimCell::reach_problem(const Pose& tool_in_table) const {
   if (!tool_in_table.position.allFinite() || !tool_in_table.rotation.allFinite()) return "target is not finite";
-  if (ur5_inverse(flange_in_base(tool_in_table), settings_.ur5_limits).empty()) {
+  if (!ur5_has_solution(flange_in_base(tool_in_table), settings_.ur5_limits)) {
     std::ostringstream s;
     const Vec3 p = tool_in_table.position;
     s << "no UR5 inverse-kinematics solution within the joint limits for the tool at (" << p.x() << ", " << p.y() << ", "
@@ -505,7 +505,11 @@ std::string SimCell::reach_problem(const Pose& tool_in_table) const {
   return "";
 }
 
-bool SimCell::reachable(const Pose& tool_in_table) const { return reach_problem(tool_in_table).empty(); }
+// The planner asks this of every hypothesis: no message is built (reach_problem's test, without it).
+bool SimCell::reachable(const Pose& tool_in_table) const {
+  return tool_in_table.position.allFinite() && tool_in_table.rotation.allFinite() &&
+         ur5_has_solution(flange_in_base(tool_in_table), settings_.ur5_limits);
+}
 
 Status SimCell::move_tool(const Pose& requested, double speed, double acceleration) {
   SimWorld& w = *world_;

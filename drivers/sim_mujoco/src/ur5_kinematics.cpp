@@ -9,10 +9,17 @@ namespace {
 
 constexpr double kPi = 3.141592653589793;
 
-/// Standard DH link transform: Rz(theta) Tz(d) Tx(a) Rx(alpha).
-Eigen::Isometry3d dh_link(double theta, double d, double a, double alpha) {
+/// cos and sin of one angle.
+struct Trig {
+  double cos, sin;
+};
+
+Trig trig(double angle) { return {std::cos(angle), std::sin(angle)}; }
+
+/// Standard DH link transform: Rz(theta) Tz(d) Tx(a) Rx(alpha), from the cos/sin of theta and alpha.
+Eigen::Isometry3d dh_link(const Trig& theta, double d, double a, const Trig& alpha) {
   Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
-  const double ct = std::cos(theta), st = std::sin(theta), ca = std::cos(alpha), sa = std::sin(alpha);
+  const double ct = theta.cos, st = theta.sin, ca = alpha.cos, sa = alpha.sin;
   t.matrix() << ct, -st * ca, st * sa, a * ct,  //
       st, ct * ca, -ct * sa, a * st,            //
       0, sa, ca, d,                             //
@@ -21,11 +28,26 @@ Eigen::Isometry3d dh_link(double theta, double d, double a, double alpha) {
 }
 
 struct DhTable {
-  std::array<double, 6> d, a, alpha;
+  std::array<double, 6> d, a;
+  std::array<Trig, 6> alpha;
 };
 
 DhTable table(const Ur5Dh& dh) {
-  return {{dh.d1, 0, 0, dh.d4, dh.d5, dh.d6}, {0, dh.a2, dh.a3, 0, 0, 0}, {kPi / 2, 0, 0, kPi / 2, -kPi / 2, 0}};
+  // The twists are fixed: their cos/sin are computed once, not in every link transform.
+  static const std::array<Trig, 6> alpha{trig(kPi / 2), trig(0), trig(0), trig(kPi / 2), trig(-kPi / 2), trig(0)};
+  return {{dh.d1, 0, 0, dh.d4, dh.d5, dh.d6}, {0, dh.a2, dh.a3, 0, 0, 0}, alpha};
+}
+
+Eigen::Isometry3d link(const DhTable& t, int i, const Trig& theta) {
+  return dh_link(theta, t.d[static_cast<std::size_t>(i)], t.a[static_cast<std::size_t>(i)],
+                 t.alpha[static_cast<std::size_t>(i)]);
+}
+
+/// Flange pose of a chain of six link transforms, multiplied in the order ur5_forward uses.
+Eigen::Isometry3d chain(const std::array<Eigen::Isometry3d, 6>& links) {
+  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+  for (const auto& l : links) pose = pose * l;
+  return pose;
 }
 
 double wrap(double angle) {
@@ -34,44 +56,48 @@ double wrap(double angle) {
   return angle;
 }
 
-}  // namespace
-
-Eigen::Isometry3d ur5_forward(const JointVector& q, const Ur5Dh& dh) {
-  const DhTable t = table(dh);
-  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
-  for (int i = 0; i < 6; ++i) pose = pose * dh_link(q[i], t.d[i], t.a[i], t.alpha[i]);
-  return pose;
+/// Link transform of the wrapped joint angle: the one built from the raw angle when wrap()
+/// leaves it unchanged (most joints), so that the forward check needs no new cos/sin.
+Eigen::Isometry3d wrapped_link(const DhTable& t, int i, double raw, const Eigen::Isometry3d& raw_link) {
+  return raw >= -kPi && raw <= kPi ? raw_link : link(t, i, trig(wrap(raw)));
 }
 
-std::vector<JointVector> ur5_inverse(const Eigen::Isometry3d& flange, const Ur5Limits& limits, const Ur5Dh& dh) {
-  std::vector<JointVector> solutions;
+/// Calls `on_solution(q)` for every analytic solution within the limits and margins that
+/// forward kinematics confirms, in a fixed branch order; stops when it returns true.
+/// Returns whether it was stopped.
+template <class OnSolution>
+bool for_each_solution(const Eigen::Isometry3d& flange, const Ur5Limits& limits, const Ur5Dh& dh,
+                       OnSolution&& on_solution) {
   const DhTable t = table(dh);
   const Eigen::Matrix3d r06 = flange.linear();
   const Eigen::Vector3d p06 = flange.translation();
   // Wrist centre (frame 5 origin): back along the flange z axis by d6.
   const Eigen::Vector3d p05 = p06 - dh.d6 * r06.col(2);
   const double r_xy = std::hypot(p05.x(), p05.y());
-  if (r_xy < dh.d4 + limits.min_shoulder_offset) return solutions;  // shoulder singularity / inside
+  if (r_xy < dh.d4 + limits.min_shoulder_offset) return false;  // shoulder singularity / inside
   const double psi = std::atan2(p05.y(), p05.x());
   const double phi = std::acos(std::clamp(dh.d4 / r_xy, -1.0, 1.0));
+  // Frame 0 axes seen from frame 6: rows of R06.
+  const Eigen::Vector3d x60 = r06.row(0).transpose();
+  const Eigen::Vector3d y60 = r06.row(1).transpose();
   for (int s1 : {1, -1}) {
     const double q1 = psi + s1 * phi + kPi / 2;
-    const double c1 = std::cos(q1), s1v = std::sin(q1);
+    const Trig trig1 = trig(q1);
+    const double c1 = trig1.cos, s1v = trig1.sin;
     const double c5 = (p06.x() * s1v - p06.y() * c1 - dh.d4) / dh.d6;
     if (std::abs(c5) > 1.0 + 1e-9) continue;
+    const Eigen::Isometry3d t01 = link(t, 0, trig1);
+    const Eigen::Isometry3d t10_flange = t01.inverse() * flange;
+    const double wrist_angle = std::acos(std::clamp(c5, -1.0, 1.0));
     for (int s5 : {1, -1}) {
-      const double q5 = s5 * std::acos(std::clamp(c5, -1.0, 1.0));
+      const double q5 = s5 * wrist_angle;
       const double sin5 = std::sin(q5);
       if (std::abs(sin5) < limits.min_sin_wrist) continue;  // wrist singularity: q6 undefined
-      // Frame 0 axes seen from frame 6: rows of R06.
-      const Eigen::Vector3d x60 = r06.row(0).transpose();
-      const Eigen::Vector3d y60 = r06.row(1).transpose();
       const double q6 = std::atan2((-x60.y() * s1v + y60.y() * c1) / sin5, (x60.x() * s1v - y60.x() * c1) / sin5);
       // Planar 3R problem for q2, q3, q4 in frame 1.
-      const Eigen::Isometry3d t01 = dh_link(q1, t.d[0], t.a[0], t.alpha[0]);
-      const Eigen::Isometry3d t45 = dh_link(q5, t.d[4], t.a[4], t.alpha[4]);
-      const Eigen::Isometry3d t56 = dh_link(q6, t.d[5], t.a[5], t.alpha[5]);
-      const Eigen::Isometry3d t14 = t01.inverse() * flange * t56.inverse() * t45.inverse();
+      const Eigen::Isometry3d t45 = link(t, 4, {std::cos(q5), sin5});
+      const Eigen::Isometry3d t56 = link(t, 5, trig(q6));
+      const Eigen::Isometry3d t14 = t10_flange * t56.inverse() * t45.inverse();
       const Eigen::Vector3d p14 = t14.translation();
       // Links 2 and 3 turn about z1: the planar problem lives in the x1-y1 plane.
       const double r14 = std::hypot(p14.x(), p14.y());
@@ -79,24 +105,50 @@ std::vector<JointVector> ur5_inverse(const Eigen::Isometry3d& flange, const Ur5L
       if (std::abs(c3) > 1.0) continue;  // beyond the arm's reach
       for (int s3 : {1, -1}) {
         const double q3 = s3 * std::acos(c3);
-        if (std::abs(std::sin(q3)) < limits.min_sin_elbow) continue;  // stretched out: reach limit
-        const double q2 = std::atan2(p14.y(), p14.x()) - std::atan2(dh.a3 * std::sin(q3), dh.a2 + dh.a3 * std::cos(q3));
-        const Eigen::Isometry3d t12 = dh_link(q2, t.d[1], t.a[1], t.alpha[1]);
-        const Eigen::Isometry3d t23 = dh_link(q3, t.d[2], t.a[2], t.alpha[2]);
+        const Trig trig3 = trig(q3);
+        if (std::abs(trig3.sin) < limits.min_sin_elbow) continue;  // stretched out: reach limit
+        const double q2 = std::atan2(p14.y(), p14.x()) - std::atan2(dh.a3 * trig3.sin, dh.a2 + dh.a3 * trig3.cos);
+        const Eigen::Isometry3d t12 = link(t, 1, trig(q2));
+        const Eigen::Isometry3d t23 = link(t, 2, trig3);
         const Eigen::Isometry3d t34 = t23.inverse() * t12.inverse() * t14;
         const double q4 = std::atan2(t34.linear()(1, 0), t34.linear()(0, 0));
         JointVector q{wrap(q1), wrap(q2), wrap(q3), wrap(q4), wrap(q5), wrap(q6)};
         bool within = true;
         for (double v : q) within = within && v >= limits.joint_min && v <= limits.joint_max;
         if (!within) continue;
-        // Verify: the closed form has sign branches; keep only exact solutions.
-        const Eigen::Isometry3d check = ur5_forward(q, dh);
+        // Verify: the closed form has sign branches; keep only exact solutions. This is
+        // ur5_forward(q), reusing the link transforms already built for unwrapped angles.
+        const Eigen::Isometry3d check = chain({wrapped_link(t, 0, q1, t01), wrapped_link(t, 1, q2, t12),
+                                               wrapped_link(t, 2, q3, t23), link(t, 3, trig(q[3])),
+                                               wrapped_link(t, 4, q5, t45), wrapped_link(t, 5, q6, t56)});
         if ((check.translation() - p06).norm() > 1e-6 || (check.linear() - r06).norm() > 1e-6) continue;
-        solutions.push_back(q);
+        if (on_solution(q)) return true;
       }
     }
   }
+  return false;
+}
+
+}  // namespace
+
+Eigen::Isometry3d ur5_forward(const JointVector& q, const Ur5Dh& dh) {
+  const DhTable t = table(dh);
+  std::array<Eigen::Isometry3d, 6> links;
+  for (int i = 0; i < 6; ++i) links[static_cast<std::size_t>(i)] = link(t, i, trig(q[static_cast<std::size_t>(i)]));
+  return chain(links);
+}
+
+std::vector<JointVector> ur5_inverse(const Eigen::Isometry3d& flange, const Ur5Limits& limits, const Ur5Dh& dh) {
+  std::vector<JointVector> solutions;
+  for_each_solution(flange, limits, dh, [&](const JointVector& q) {
+    solutions.push_back(q);
+    return false;
+  });
   return solutions;
+}
+
+bool ur5_has_solution(const Eigen::Isometry3d& flange, const Ur5Limits& limits, const Ur5Dh& dh) {
+  return for_each_solution(flange, limits, dh, [](const JointVector&) { return true; });
 }
 
 std::optional<JointVector> ur5_nearest_solution(const Eigen::Isometry3d& flange, const JointVector& seed,

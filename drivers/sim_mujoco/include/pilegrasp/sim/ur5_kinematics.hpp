@@ -32,6 +32,10 @@ Eigen::Isometry3d ur5_forward(const JointVector& q, const Ur5Dh& dh = {});
 std::vector<JointVector> ur5_inverse(const Eigen::Isometry3d& flange_in_base, const Ur5Limits& limits = {},
                                      const Ur5Dh& dh = {});
 
+/// Whether ur5_inverse would return any solution (the same branches, checks and tolerances),
+/// stopping at the first verified one: the reachability test.
+bool ur5_has_solution(const Eigen::Isometry3d& flange_in_base, const Ur5Limits& limits = {}, const Ur5Dh& dh = {});
+
 /// The solution nearest `seed` (joint-space distance), or nullopt when unreachable.
 std::optional<JointVector> ur5_nearest_solution(const Eigen::Isometry3d& flange_in_base, const JointVector& seed,
                                                 const Ur5Limits& limits = {}, const Ur5Dh& dh = {});
