@@ -159,23 +159,50 @@ PlanResult Planner::plan(const RgbdFrame& frame, const std::function<bool(const 
   r.scene.reachable = reachable;
 
   t = Clock::now();
-  std::map<int, std::vector<GraspHypothesis>> sampled;
+  // Each object's hypotheses: reused from the previous plan when it did not change, else
+  // sampled afresh. The returned list gets one copy of each (the filters edit it); the sampler's
+  // own vectors are kept, unfiltered, for the next plan's change detection.
+  std::vector<std::vector<GraspHypothesis>> fresh;
+  fresh.reserve(r.scene.objects.size());
+  struct Part {
+    int object_id;
+    const std::vector<GraspHypothesis>* hypotheses;
+    bool reused;
+  };
+  std::vector<Part> parts;  // scene order
+  std::size_t total = 0;
   for (const auto& o : r.scene.objects) {
     auto prev = previous_hypotheses_.find(o.id);
-    std::vector<GraspHypothesis> hs;
     if (!o.changed && prev != previous_hypotheses_.end()) {
-      hs = prev->second;
-      r.hypotheses_reused += static_cast<int>(hs.size());
+      parts.push_back({o.id, &prev->second, true});
+      r.hypotheses_reused += static_cast<int>(prev->second.size());
     } else {
       if (o.polygon_m.size() < 3) continue;  // degenerate contour: no hypotheses, logged below
-      hs = pipeline_.sampler->sample(r.scene, o);
-      r.hypotheses_regenerated += static_cast<int>(hs.size());
+      fresh.push_back(pipeline_.sampler->sample(r.scene, o));
+      parts.push_back({o.id, &fresh.back(), false});
+      r.hypotheses_regenerated += static_cast<int>(fresh.back().size());
     }
-    sampled[o.id] = hs;
-    for (auto& h : hs) {
-      h.rejected_reason.clear();
-      h.interference_score = kNaN;
-      r.hypotheses.push_back(std::move(h));
+    total += parts.back().hypotheses->size();
+  }
+  r.hypotheses.reserve(total);
+  for (const Part& p : parts) r.hypotheses.insert(r.hypotheses.end(), p.hypotheses->begin(), p.hypotheses->end());
+  for (auto& h : r.hypotheses) {
+    h.rejected_reason.clear();
+    h.interference_score = kNaN;
+  }
+  // The vectors kept for the next plan, by object id (the last object of an id wins). Reused
+  // ones move over from previous_hypotheses_ at the end, so that a plan that throws before
+  // then leaves it as it was.
+  std::map<int, std::vector<GraspHypothesis>> sampled;
+  std::vector<int> reused_ids;
+  for (std::size_t k = 0, f = 0; k < parts.size(); ++k) {
+    const int id = parts[k].object_id;
+    std::erase(reused_ids, id);
+    if (parts[k].reused) {
+      sampled.erase(id);
+      reused_ids.push_back(id);
+    } else {
+      sampled.insert_or_assign(id, std::move(fresh[f++]));
     }
   }
   r.timings_ms.sample = ms_since(t);
@@ -274,6 +301,7 @@ PlanResult Planner::plan(const RgbdFrame& frame, const std::function<bool(const 
   }
   previous_frame_ = frame;
   previous_objects_ = r.scene.objects;
+  for (int id : reused_ids) sampled.insert_or_assign(id, std::move(previous_hypotheses_.at(id)));
   previous_hypotheses_ = std::move(sampled);
   r.timings_ms.total = ms_since(t_start);
   spdlog::debug("plan: {} objects, {} hypotheses ({} regenerated, {} reused), {} exact index evaluations, {:.2f} ms",

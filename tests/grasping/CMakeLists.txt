@@ -13,3 +13,6 @@ if(TARGET pilegrasp_quality_plugins)
   pilegrasp_add_test(test_planner_choice SOURCES test_planner_choice.cpp LIBS pilegrasp_grasping TIMEOUT 300)
   add_dependencies(test_planner_choice pilegrasp_quality_plugins)
 endif()
+
+# The planner's reuse of unchanged objects' hypotheses (change detection), with stand-in plugins.
+pilegrasp_add_test(test_planner_reuse SOURCES test_planner_reuse.cpp LIBS pilegrasp_grasping TIMEOUT 60)
