@@ -47,6 +47,7 @@ struct Buffers {
   std::vector<Eigen::Vector2d> vertices;  ///< every ring's vertices, outer first, then the holes
   std::vector<Edge> edges;
   std::vector<double> across_of;          ///< each vertex's offset across the current lines
+  std::vector<long> line_at_or_after;     ///< each vertex's first line index k with s0 + k spacing >= its offset
   std::vector<Line> lines;
   std::vector<std::vector<Hit>> line_hits;  ///< the current direction's hits, one vector per line
   std::vector<Hit> hits;                  ///< every direction's hits, sorted along each line
@@ -131,6 +132,7 @@ std::vector<GraspHypothesis> sample_parallel_lines(const DetectedObject& object,
   std::vector<Eigen::Vector2d>& vertices = buffers.vertices;
   std::vector<Edge>& edges = buffers.edges;
   std::vector<double>& across_of = buffers.across_of;
+  std::vector<long>& line_at_or_after = buffers.line_at_or_after;
   std::vector<Line>& lines = buffers.lines;
   std::vector<std::vector<Hit>>& line_hits = buffers.line_hits;
   std::vector<Hit>& hits = buffers.hits;
@@ -162,6 +164,7 @@ std::vector<GraspHypothesis> sample_parallel_lines(const DetectedObject& object,
   const int n_angles = static_cast<int>(std::ceil(std::numbers::pi / step - 1e-9));
   const double reach = 0.01 + options.line_spacing;  // line segment extends beyond the contour
   across_of.resize(vertices.size());
+  line_at_or_after.resize(vertices.size());
   for (int a = 0; a < n_angles; ++a) {
     const double theta = a * step;
     const Eigen::Vector2d d(std::cos(theta), std::sin(theta));    // line (closing) direction
@@ -171,6 +174,7 @@ std::vector<GraspHypothesis> sample_parallel_lines(const DetectedObject& object,
     for (std::size_t i = 0; i < vertices.size(); ++i) {
       const Eigen::Vector2d& p = vertices[i];
       across_of[i] = p.dot(across);
+      line_at_or_after[i] = ceil_to_long((across_of[i] - s0) / options.line_spacing);
       s_min = std::min(s_min, across_of[i]); s_max = std::max(s_max, across_of[i]);
       t_min = std::min(t_min, p.dot(d)); t_max = std::max(t_max, p.dot(d));
     }
@@ -192,8 +196,9 @@ std::vector<GraspHypothesis> sample_parallel_lines(const DetectedObject& object,
       if (!(hi - lo > edge.along_tolerance)) continue;
       // Which lines can meet this edge. Half-open [lo, hi) so a vertex on a line is counted
       // once when the contour crosses the line there (and 0 or 2 times when it only touches).
-      const long k_first = ceil_to_long((lo - s0) / options.line_spacing);
-      const long k_last = ceil_to_long((hi - s0) / options.line_spacing) - 1;
+      // ceil((lo - s0) / spacing) is the lo end's per-vertex value (std::min's choice).
+      const long k_first = line_at_or_after[sq < sp ? edge.to : edge.from];
+      const long k_last = line_at_or_after[sp < sq ? edge.to : edge.from] - 1;
       const Eigen::Vector2d& p = vertices[edge.from];
       const Eigen::Vector2d& q = vertices[edge.to];
       for (long k = std::max(k_first, k_lo); k <= std::min(k_last, k_hi); ++k) {
@@ -235,21 +240,26 @@ std::vector<GraspHypothesis> sample_parallel_lines(const DetectedObject& object,
   prototype.approach_height_m = grasp_z;
   prototype.object_centroid = centroid_3d;
   prototype.object_mass_kg = mass;
-  std::vector<GraspHypothesis> out(pairs.size(), prototype);
+  std::vector<GraspHypothesis> out;
+  out.reserve(pairs.size());
   for (std::size_t n = 0; n < pairs.size(); ++n) {
     const Hit& h1 = hits[pairs[n].first];
     const Hit& h2 = hits[pairs[n].second];
     const Eigen::Vector2d& u1 = edges[h1.edge].outward;
     const Eigen::Vector2d& u2 = edges[h2.edge].outward;
-    GraspHypothesis& g = out[n];
+    GraspHypothesis& g = out.emplace_back(prototype);
+    // The centre from the local positions, not from g's just-written ones: reading those back
+    // as 16-byte pairs stalls on the 8-byte stores.
+    const Eigen::Vector3d p1(h1.point.x(), h1.point.y(), grasp_z);
+    const Eigen::Vector3d p2(h2.point.x(), h2.point.y(), grasp_z);
     g.index_in_object = static_cast<int>(n);
-    g.contacts[0].position = Eigen::Vector3d(h1.point.x(), h1.point.y(), grasp_z);
+    g.contacts[0].position = p1;
     g.contacts[0].normal = Eigen::Vector3d(u1.x(), u1.y(), 0.0);
-    g.contacts[1].position = Eigen::Vector3d(h2.point.x(), h2.point.y(), grasp_z);
+    g.contacts[1].position = p2;
     g.contacts[1].normal = Eigen::Vector3d(u2.x(), u2.y(), 0.0);
     g.width_m = pairs[n].width;
     g.yaw_rad = static_cast<int>(pairs[n].angle) * step;
-    g.centre = 0.5 * (g.contacts[0].position + g.contacts[1].position);
+    g.centre = 0.5 * (p1 + p2);
   }
   return out;
 }
