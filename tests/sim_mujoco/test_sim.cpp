@@ -86,7 +86,8 @@ TEST_CASE("ur5_has_solution answers as ur5_inverse does, near limits and singula
   Ur5Limits narrow;  // +-2 rad: the joint-limit test then drops some branches
   narrow.joint_min = -2.0;
   narrow.joint_max = 2.0;
-  int reachable = 0, unreachable = 0, some_branches_dropped = 0;
+  int reachable = 0, unreachable = 0, some_branches_dropped = 0, edge_reachable = 0, edge_unreachable = 0;
+  int clear_of_margins = 0;
   for (int i = 0; i < 4000; ++i) {
     Eigen::Isometry3d flange = Eigen::Isometry3d::Identity();
     if (i % 2 == 0) {
@@ -94,17 +95,29 @@ TEST_CASE("ur5_has_solution answers as ur5_inverse does, near limits and singula
       for (auto& v : q) v = 3.0 * unit(rng);
       // Every third configuration sits at the edge of a singularity margin (0.05).
       if (i % 6 == 0) q[4] = (i % 12 == 0 ? kPi : 0.0) + 0.05 + 0.01 * unit(rng);  // wrist
-      if (i % 6 == 2) q[2] = 0.05 + 0.01 * unit(rng);                                // elbow stretched
+      if (i % 6 == 2) q[2] = 0.05 + 0.02 * unit(rng);                                // elbow stretched
       flange = ur5_forward(q);
+      const Eigen::Vector3d wrist = flange.translation() - Ur5Dh{}.d6 * flange.linear().col(2);
+      // Clear of every margin: reachable by construction (this also holds the IK's skip of
+      // far poses to the true edge of reach, which the stretched elbows reach out to).
+      if (std::abs(std::sin(q[4])) > 0.051 && std::abs(std::sin(q[2])) > 0.051 && wrist.head<2>().norm() > Ur5Dh{}.d4 + 0.011) {
+        REQUIRE(ur5_has_solution(flange));
+        ++clear_of_margins;
+      }
       if (i % 6 == 4) {  // wrist centre at the shoulder-offset margin from the base z axis
-        const Eigen::Vector3d wrist = flange.translation() - Ur5Dh{}.d6 * flange.linear().col(2);
         const Eigen::Vector2d radial = wrist.head<2>().normalized();
         const double target = Ur5Dh{}.d4 + 0.01 + 0.002 * unit(rng);
         flange.translation().head<2>() += (target - wrist.head<2>().norm()) * radial;
       }
-    } else {  // any orientation anywhere within 1.2 m: far poses are out of reach
+    } else if (i % 4 == 1) {  // any orientation anywhere within 1.2 m: far poses are out of reach
       flange.linear() = Eigen::Quaterniond(unit(rng), unit(rng), unit(rng), unit(rng)).normalized().toRotationMatrix();
       flange.translation() = Eigen::Vector3d(1.2 * unit(rng), 1.2 * unit(rng), 0.1 + 0.8 * unit(rng));
+    } else {  // wrist centre 0.86 .. 0.96 m from the shoulder: the edge of reach (0.92 m) and the
+              // distance (0.937 m) beyond which the IK skips its branches
+      flange.linear() = Eigen::Quaterniond(unit(rng), unit(rng), unit(rng), unit(rng)).normalized().toRotationMatrix();
+      const Eigen::Vector3d wrist = Eigen::Vector3d(0, 0, Ur5Dh{}.d1) + (0.91 + 0.05 * unit(rng)) *
+                                    Eigen::Vector3d(unit(rng), unit(rng), unit(rng)).normalized();
+      flange.translation() = wrist + Ur5Dh{}.d6 * flange.linear().col(2);
     }
     for (const Ur5Limits& limits : {Ur5Limits{}, narrow}) {
       const auto solutions = ur5_inverse(flange, limits);
@@ -112,11 +125,15 @@ TEST_CASE("ur5_has_solution answers as ur5_inverse does, near limits and singula
       REQUIRE(has == !solutions.empty());
       (has ? reachable : unreachable)++;
       if (has && solutions.size() < 8) ++some_branches_dropped;
+      if (i % 4 == 3) (has ? edge_reachable : edge_unreachable)++;
     }
   }
   CHECK(reachable > 1000);
   CHECK(unreachable > 1000);
   CHECK(some_branches_dropped > 500);
+  CHECK(edge_reachable > 20);
+  CHECK(edge_unreachable > 500);
+  CHECK(clear_of_margins > 1000);
 }
 
 TEST_CASE("SimCell::reachable agrees with reach_problem", "[sim][ur5]") {

@@ -62,6 +62,22 @@ Eigen::Isometry3d wrapped_link(const DhTable& t, int i, double raw, const Eigen:
   return raw >= -kPi && raw <= kPi ? raw_link : link(t, i, trig(wrap(raw)));
 }
 
+/// True when the wrist centre p05 is so far from the shoulder (frame 1 origin) that every
+/// branch below fails its elbow test |c3| > 1, so none need be tried. Whatever q5 and q6, frame
+/// 4's origin lies within |d5| of p05, and within |d4| + |d5| of the x1-y1 plane (z1 . p05 = d4
+/// by the choice of q1), so the planar reach r14 is at least
+/// sqrt((|p05 - p01| - |d5|)^2 - (|d4| + |d5|)^2), and |c3| > 1 once r14 > |a2| + |a3|.
+/// The 10 um margin covers rounding and a flange rotation up to 1e-6 from orthonormal (one
+/// further off fails the forward check in every branch anyway).
+bool beyond_elbow_reach(const Eigen::Vector3d& p05, const Ur5Dh& dh) {
+  constexpr double margin = 1e-5;  // m
+  if (dh.a2 * dh.a3 == 0.0) return false;  // the elbow test is then no reach test
+  const double lever = (p05 - Eigen::Vector3d(0, 0, dh.d1)).norm() - std::abs(dh.d5) - margin;
+  const double offset = std::abs(dh.d4) + std::abs(dh.d5) + margin;
+  const double arm = std::abs(dh.a2) + std::abs(dh.a3) + margin;
+  return lever > 0 && lever * lever - offset * offset > arm * arm;
+}
+
 /// Calls `on_solution(q)` for every analytic solution within the limits and margins that
 /// forward kinematics confirms, in a fixed branch order; stops when it returns true.
 /// Returns whether it was stopped.
@@ -75,6 +91,7 @@ bool for_each_solution(const Eigen::Isometry3d& flange, const Ur5Limits& limits,
   const Eigen::Vector3d p05 = p06 - dh.d6 * r06.col(2);
   const double r_xy = std::hypot(p05.x(), p05.y());
   if (r_xy < dh.d4 + limits.min_shoulder_offset) return false;  // shoulder singularity / inside
+  if (beyond_elbow_reach(p05, dh)) return false;
   const double psi = std::atan2(p05.y(), p05.x());
   const double phi = std::acos(std::clamp(dh.d4 / r_xy, -1.0, 1.0));
   // Frame 0 axes seen from frame 6: rows of R06.
