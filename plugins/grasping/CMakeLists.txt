@@ -11,11 +11,13 @@
 # otherwise (detail::apply_finger_collision_filter_reference keeps the all-GEOS filter).
 find_package(GEOS 3.10 REQUIRED)
 find_package(CGAL REQUIRED)
+# oneTBB runs the filters' and the ranker's deterministic per-direction blocks on all cores.
+find_package(TBB REQUIRED)
 get_target_property(PILEGRASP_CGAL_INCLUDE CGAL::CGAL INTERFACE_INCLUDE_DIRECTORIES)
 
 pilegrasp_add_algorithm_library(pilegrasp_grasping
   SOURCES src/geos_util.cpp src/scene_geometry.cpp src/parallel_lines.cpp src/filters.cpp src/field_of_view.cpp src/interference.cpp
-  PRIVATE_LIBS GEOS::geos_c
+  PRIVATE_LIBS GEOS::geos_c TBB::tbb
   INCLUDE ${CMAKE_CURRENT_SOURCE_DIR}/include)
 
 target_include_directories(pilegrasp_grasping SYSTEM PRIVATE ${PILEGRASP_CGAL_INCLUDE})

@@ -1,4 +1,6 @@
-pilegrasp_add_test(test_grasping SOURCES test_grasping.cpp LIBS pilegrasp_grasping TIMEOUT 120)
+# TBB: the thread-count test limits the pool the filters and the ranker run on.
+find_package(TBB REQUIRED)
+pilegrasp_add_test(test_grasping SOURCES test_grasping.cpp LIBS pilegrasp_grasping TBB::tbb TIMEOUT 120)
 # The last test case loads the plugin library from the build tree.
 add_dependencies(test_grasping pilegrasp_grasping_plugins)
 

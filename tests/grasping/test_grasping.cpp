@@ -7,6 +7,8 @@
 #include <pilegrasp/loader.hpp>
 #include <pilegrasp/status.hpp>
 
+#include <tbb/global_control.h>
+
 #include <algorithm>
 #include <cstdint>
 #include <random>
@@ -932,4 +934,94 @@ TEST_CASE("the frame geometry is built once per scene, shared by the filter and 
   plan_once(moved, fast);
   reference(moved, slow);
   CHECK(same(fast, slow) == 0);
+}
+
+TEST_CASE("the material grid answers point-in-polygon as CGAL does from the rings, at and near the boundary") {
+  // The filter's and the ranker's in_material decides most points from a per-object grid of
+  // cells, each decided once; only cells a boundary segment's envelope touches ask CGAL. Points
+  // on, just inside and just outside every edge and vertex (down to 1e-13 m, far inside any
+  // cell's slack), and random points, must get CGAL's own answer from the rings.
+  std::vector<DetectedObject> objects;
+  for (const std::uint64_t seed : {1u, 2u, 3u}) {
+    const Scene pile = random_pile(seed);
+    objects.insert(objects.end(), pile.objects.begin(), pile.objects.end());
+  }
+  objects.push_back(object(90, box(0, 0, 0.2, 0.0004), 0.02));  // a sliver thinner than a cell
+  objects.push_back(object(91, circle(0.5, 0.5, 0.04, 40), 0.03, {circle(0.5, 0.5, 0.03, 30, false)}));
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> u01(0, 1);
+  int inside = 0, outside = 0;
+  for (const DetectedObject& o : objects) {
+    INFO("object " << o.id);
+    std::vector<Eigen::Vector2d> points;
+    double xmin = INFINITY, ymin = INFINITY, xmax = -INFINITY, ymax = -INFINITY;
+    std::vector<Polygon2d> rings{o.polygon_m};
+    rings.insert(rings.end(), o.holes_m.begin(), o.holes_m.end());
+    for (const Polygon2d& ring : rings) {
+      for (std::size_t k = 0; k < ring.size(); ++k) {
+        const Eigen::Vector2d a = ring[k], b = ring[(k + 1) % ring.size()];
+        xmin = std::min(xmin, a.x()), ymin = std::min(ymin, a.y()), xmax = std::max(xmax, a.x()), ymax = std::max(ymax, a.y());
+        const Eigen::Vector2d normal = Eigen::Vector2d(b.y() - a.y(), a.x() - b.x()).normalized();
+        points.push_back(a);
+        for (const double t : {0.25, 0.5}) {
+          const Eigen::Vector2d on = a + t * (b - a);
+          points.push_back(on);
+          for (const double d : {1e-13, 1e-10, 1e-6, 1e-3}) {
+            points.push_back(on + d * normal);
+            points.push_back(on - d * normal);
+          }
+        }
+      }
+    }
+    for (int k = 0; k < 3000; ++k)
+      points.emplace_back(xmin - 0.01 + (xmax - xmin + 0.02) * u01(rng), ymin - 0.01 + (ymax - ymin + 0.02) * u01(rng));
+    const std::vector<bool> by_grid = g::detail::in_material(o, points, true);
+    const std::vector<bool> by_rings = g::detail::in_material(o, points, false);
+    REQUIRE(by_grid.size() == points.size());
+    int mismatched = 0;
+    for (std::size_t k = 0; k < points.size(); ++k) {
+      mismatched += by_grid[k] != by_rings[k];
+      (by_rings[k] ? inside : outside) += 1;
+    }
+    CHECK(mismatched == 0);
+  }
+  CHECK(inside > 10000);
+  CHECK(outside > 10000);
+}
+
+TEST_CASE("the filters and the ranker give the same results on one thread as on all of them") {
+  // Work is split into runs of one object and direction whatever the thread count, so the
+  // results are bit for bit the same (scores compared with ==, not a tolerance).
+  const g::FingerCollisionOptions options{.include_own_object = true};
+  const auto run = [&](const Scene& s, std::vector<GraspHypothesis>& h) {
+    h = sample_all(s);
+    g::apply_stroke_filter(s.gripper, h);
+    g::apply_finger_collision_filter(s, h, options);
+    return g::rank_by_interference(s, h);
+  };
+  for (const std::uint64_t seed : {1u, 2u}) {
+    INFO("seed " << seed);
+    const Scene pile = random_pile(seed);
+    std::vector<GraspHypothesis> serial, parallel;
+    ObjectRanking one;
+    {
+      const tbb::global_control single(tbb::global_control::max_allowed_parallelism, 1);
+      one = run(pile, serial);
+    }
+    const ObjectRanking all = run(pile, parallel);
+    REQUIRE(serial.size() == parallel.size());
+    int differ = 0, scored = 0;
+    for (std::size_t i = 0; i < serial.size(); ++i) {
+      const double a = serial[i].interference_score, b = parallel[i].interference_score;
+      differ += serial[i].rejected_reason != parallel[i].rejected_reason || (std::isnan(a) ? !std::isnan(b) : !(a == b));
+      scored += !std::isnan(a);
+    }
+    CHECK(differ == 0);
+    CHECK(scored > 1000);
+    CHECK(one.interference == all.interference);
+    CHECK(one.order == all.order);
+    REQUIRE(one.global_scores.size() == all.global_scores.size());
+    for (std::size_t i = 0; i < one.global_scores.size(); ++i)
+      CHECK((one.global_scores[i] == all.global_scores[i] || (std::isnan(one.global_scores[i]) && std::isnan(all.global_scores[i]))));
+  }
 }

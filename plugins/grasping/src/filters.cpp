@@ -1,4 +1,5 @@
 // §4.3 filters: stroke, finger collision with neighbours, reachability, friction cone.
+#include "parallel.hpp"
 #include "scene_geometry.hpp"
 
 #include <pilegrasp/grasping/grasping.hpp>
@@ -8,25 +9,26 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
+#include <charconv>
 #include <numbers>
+#include <numeric>
 #include <string>
 
 namespace pilegrasp::grasping {
 
 namespace {
 
-std::string metres(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.4f", v);
-  return buf;
+// Fixed-point text as printf's "%.Nf" gives it (both round the exact binary value correctly),
+// without printf's cost: thousands of rejected hypotheses get a reason in every plan.
+std::string fixed(double v, int precision) {
+  char buf[64];
+  const auto end = std::to_chars(buf, buf + sizeof buf, v, std::chars_format::fixed, precision).ptr;
+  return {buf, end};
 }
 
-std::string degrees(double rad) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.1f", rad * 180.0 / std::numbers::pi);
-  return buf;
-}
+std::string metres(double v) { return fixed(v, 4); }
+
+std::string degrees(double rad) { return fixed(rad * 180.0 / std::numbers::pi, 1); }
 
 Eigen::Vector2d closing_direction(const GraspHypothesis& g) { return {std::cos(g.yaw_rad), std::sin(g.yaw_rad)}; }
 
@@ -119,41 +121,45 @@ int apply_finger_collision_filter(const Scene& scene, std::vector<GraspHypothesi
   for (std::size_t i = 0; i < shapes.shapes.size(); ++i)
     for (std::size_t j = 0; j < shapes.shapes.size(); ++j)
       if (i == j ? options.include_own_object : shapes.gap[i][j] <= reach) candidates[i].push_back(j);
-  double frame_yaw = kNaN, c = 1, s = 0;
-  int rejected = 0;
-  for (auto& g : hypotheses) {
-    if (g.rejected()) continue;
-    const std::size_t row = shapes.row(g.object_id, "finger_collision", g.index_in_object);
-    if (candidates[row].empty()) continue;
-    if (!(g.yaw_rad == frame_yaw)) {  // hypotheses come in runs of one direction
-      c = std::cos(g.yaw_rad);
-      s = std::sin(g.yaw_rad);
-      frame_yaw = g.yaw_rad;
-    }
-    const detail::PadCorners pads = detail::pad_corners(g, scene.gripper);
-    const double bottom_z = g.approach_height_m;
-    for (int f = 0; f < 2 && !g.rejected(); ++f) {
-      detail::GeometryPtr pad;  // built only when the envelopes leave the answer to GEOS
-      const detail::PadFootprint footprint = detail::pad_footprint(pads[static_cast<std::size_t>(f)], c, s);
-      for (const std::size_t j : candidates[row]) {
-        const detail::ObjectShape& object = shapes.shapes[j];
-        if (!(object.top_height > bottom_z)) continue;  // the pad passes above it
-        if (detail::Bounds::gap(footprint.table, object.bounds) > 0) continue;
-        const detail::ObjectShape* material = &object;
-        const detail::ObjectSegments* segments = &geometry->segments()[j];
-        if (j == row && cores) {
-          if (!cores->shapes[j]) continue;  // nothing of the object lies deeper than the tolerance
-          material = &*cores->shapes[j];
-          segments = &cores->segments[j];
+  // Rows first, in order (an unknown object id is reported for the first hypothesis that has
+  // it); then runs of one object and direction in parallel, each writing only its hypotheses.
+  std::vector<std::size_t> rows(hypotheses.size(), SIZE_MAX);
+  for (std::size_t h = 0; h < hypotheses.size(); ++h)
+    if (!hypotheses[h].rejected()) rows[h] = shapes.row(hypotheses[h].object_id, "finger_collision", hypotheses[h].index_in_object);
+  const std::vector<std::size_t> runs = detail::direction_runs(hypotheses);
+  std::vector<int> rejected_in_run(runs.size() - 1, 0);
+  detail::for_each_block(runs.size() - 1, [&](std::size_t run) {
+    const double yaw = hypotheses[runs[run]].yaw_rad;
+    const double c = std::cos(yaw), s = std::sin(yaw);
+    for (std::size_t h = runs[run]; h < runs[run + 1]; ++h) {
+      GraspHypothesis& g = hypotheses[h];
+      if (g.rejected()) continue;
+      const std::size_t row = rows[h];
+      if (candidates[row].empty()) continue;
+      const detail::PadCorners pads = detail::pad_corners(g, scene.gripper);
+      const double bottom_z = g.approach_height_m;
+      for (int f = 0; f < 2 && !g.rejected(); ++f) {
+        const detail::PadFootprint footprint = detail::pad_footprint(pads[static_cast<std::size_t>(f)], c, s);
+        for (const std::size_t j : candidates[row]) {
+          const detail::ObjectShape& object = shapes.shapes[j];
+          if (!(object.top_height > bottom_z)) continue;  // the pad passes above it
+          if (detail::Bounds::gap(footprint.table, object.bounds) > 0) continue;
+          const detail::ObjectShape* material = &object;
+          const detail::ObjectSegments* segments = &geometry->segments()[j];
+          if (j == row && cores) {
+            if (!cores->shapes[j]) continue;  // nothing of the object lies deeper than the tolerance
+            material = &*cores->shapes[j];
+            segments = &cores->segments[j];
+          }
+          if (!detail::pad_overlaps(geos, footprint, *material, *segments)) continue;
+          g.rejected_reason = collision_reason(f, j == row, object.id);
+          ++rejected_in_run[run];
+          break;
         }
-        if (!detail::pad_overlaps(geos, footprint, *material, *segments, pad)) continue;
-        g.rejected_reason = collision_reason(f, j == row, object.id);
-        ++rejected;
-        break;
       }
     }
-  }
-  return rejected;
+  });
+  return std::accumulate(rejected_in_run.begin(), rejected_in_run.end(), 0);
 }
 
 int detail::apply_finger_collision_filter_reference(const Scene& scene, std::vector<GraspHypothesis>& hypotheses,
@@ -236,6 +242,11 @@ int apply_friction_cone_filter(const Scene& scene, std::vector<GraspHypothesis>&
                                const FrictionConeOptions& options) {
   const double limit =
       std::atan(scene.gripper.friction_coefficient) - options.angle_margin_deg * std::numbers::pi / 180.0;
+  // A cosine this far above cos(limit) is an angle below the limit whatever acos's rounding:
+  // such contacts skip the acos (most of them; the others take the exact test below).
+  // (cos decreases on (0, pi) only; outside it every contact takes the exact test.)
+  const double sure_inside = limit > 0 && limit < std::numbers::pi ? std::cos(limit) + 1e-9 : INFINITY;
+  const std::string limit_text = " deg from the closing direction (limit " + degrees(limit) + " deg)";
   int rejected = 0;
   for (auto& g : hypotheses) {
     if (g.rejected()) continue;
@@ -245,10 +256,17 @@ int apply_friction_cone_filter(const Scene& scene, std::vector<GraspHypothesis>&
     const std::array<Eigen::Vector2d, 2> push{d, -d};
     for (int c = 0; c < 2; ++c) {
       const Eigen::Vector2d inward = -g.contacts[static_cast<std::size_t>(c)].normal.head<2>().normalized();
-      const double angle = std::acos(std::clamp(inward.dot(push[static_cast<std::size_t>(c)]), -1.0, 1.0));
+      const double cosine = std::clamp(inward.dot(push[static_cast<std::size_t>(c)]), -1.0, 1.0);
+      if (cosine > sure_inside) continue;
+      const double angle = std::acos(cosine);
       if (angle > limit) {
-        g.rejected_reason = "friction_cone: contact " + std::to_string(c + 1) + " normal is " + degrees(angle) +
-                            " deg from the closing direction (limit " + degrees(limit) + " deg)";
+        std::string reason = "friction_cone: contact ";
+        reason.reserve(96);
+        reason += static_cast<char>('1' + c);
+        reason += " normal is ";
+        reason += degrees(angle);
+        reason += limit_text;
+        g.rejected_reason = std::move(reason);
         ++rejected;
         break;
       }

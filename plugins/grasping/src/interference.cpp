@@ -1,4 +1,5 @@
 // §4.3 / Fig. 4: interference matrix, hypothesis interference scores and global scores.
+#include "parallel.hpp"
 #include "scene_geometry.hpp"
 
 #include <CGAL/squared_distance_2.h>
@@ -166,14 +167,17 @@ VertexDepth vertex_depth(const PadQuery& pad, const ShapeFrame& shape, const Obj
 
 /// The whole depth, from the vertices' part (vertex_depth of the same pad and object).
 double penetration_depth(const PadQuery& pad, const std::array<Eigen::Vector2d, 4>& corners, const ObjectSegments& object,
-                         const GraspFrame& frame, std::size_t j, double floor, const VertexDepth& vertices) {
+                         const GraspFrame& frame, std::size_t j, double floor, const VertexDepth& vertices,
+                         const std::array<std::int8_t, 4>& corner_in_material) {
   const detail::ShapeFrame& shape = frame.shapes[j];
   double depth = vertices.depth;
   const bool vertex_inside = vertices.inside;
   std::array<bool, 4> inside{};
   int n_inside = 0;
   for (std::size_t corner = 0; corner < 4; ++corner)
-    n_inside += inside[corner] = in_material(object, Kernel::Point_2(corners[corner].x(), corners[corner].y()));
+    n_inside += inside[corner] = corner_in_material[corner] >= 0
+                                     ? corner_in_material[corner] == 1
+                                     : in_material(object, Kernel::Point_2(corners[corner].x(), corners[corner].y()));
   // The pad meets the object's material; with a corner outside it or a boundary vertex inside
   // it, the boundary passes through the pad, so no corner is farther from it than the pad's
   // diagonal: a first bound on each corner's search (with a margin for rounding).
@@ -234,15 +238,36 @@ ObjectRanking rank(const Scene& scene, std::vector<GraspHypothesis>& hypotheses,
                      [&](std::size_t a, std::size_t b) { return shapes.gap[i][a] < shapes.gap[i][b]; });
   }
   const std::vector<ObjectSegments>& segments = geometry->segments();
-  const GraspFrame* frame = nullptr;
-  double frame_yaw = kNaN;
 
-  // Hypothesis scores, for every in-stroke hypothesis whatever later filters said: the
-  // global score must see colliding grasps too (the paper defines negative scores).
-  std::vector<double> score_sum(n, 0.0);
-  std::vector<int> score_count(n, 0);
-  std::vector<double> grasp_height(n, 0.0);  // table level when an object has no hypothesis
+  // Each hypothesis's object row (serially: an unknown object id is reported in order), and
+  // each object's grasp height from its first hypothesis (table level when it has none).
+  std::vector<std::size_t> rows(hypotheses.size());
+  std::vector<double> grasp_height(n, 0.0);
   std::vector<bool> height_known(n, false);
+  {
+    std::size_t row = 0;
+    for (std::size_t h = 0; h < hypotheses.size(); ++h) {
+      const GraspHypothesis& g = hypotheses[h];
+      if (row >= n || shapes.shapes[row].id != g.object_id) row = shapes.row(g.object_id, "interference", g.index_in_object);
+      rows[h] = row;
+      if (!height_known[row]) {
+        grasp_height[row] = g.approach_height_m;
+        height_known[row] = true;
+      }
+    }
+  }
+  // Blocks of work: runs of one object and direction (detail::direction_runs), whose grasp
+  // frame is built here, before the threads read it. A run's warm start (the memo) starts afresh,
+  // so each score depends on its run only, whatever thread computes it.
+  const std::vector<std::size_t> runs = detail::direction_runs(hypotheses);
+  std::vector<const GraspFrame*> run_frames(runs.size() - 1, nullptr);
+  if (!reference) {
+    std::vector<double> yaws;
+    for (std::size_t r = 0; r + 1 < runs.size(); ++r) yaws.push_back(hypotheses[runs[r]].yaw_rad);
+    geometry->build_frames(yaws);
+    for (std::size_t r = 0; r + 1 < runs.size(); ++r) run_frames[r] = &geometry->built_frame(yaws[r]);
+  }
+
   struct Candidate {
     double gap;  ///< squared envelope gap: a lower bound on the squared distance to the pad
     std::size_t index;
@@ -256,160 +281,172 @@ ObjectRanking rank(const Scene& scene, std::vector<GraspHypothesis>& hypotheses,
     double yaw = kNaN;
     std::size_t object = SIZE_MAX, segment = 0;
   };
-  std::array<NearestMemo, 2> memos;  // per finger
-  std::vector<Candidate> near_objects;  // reused: no allocation per pad after the first few
-  std::vector<SegmentCandidate> near_segments;
-  near_objects.reserve(n);
-  std::size_t row = 0;
-  for (auto& g : hypotheses) {
-    if (row >= n || shapes.shapes[row].id != g.object_id) row = shapes.row(g.object_id, "interference", g.index_in_object);
-    if (!height_known[row]) {
-      grasp_height[row] = g.approach_height_m;
-      height_known[row] = true;
-    }
-    if (!within_stroke(g, gripper)) {
-      g.interference_score = kNaN;
-      continue;
-    }
-    double best = cap;
-    const double bottom_z = g.approach_height_m;
-    const detail::PadCorners pads = detail::pad_corners(g, gripper);
-    if (!reference && !(g.yaw_rad == frame_yaw)) {
-      frame = &geometry->frame(g.yaw_rad);
-      frame_yaw = g.yaw_rad;
-    }
-    for (const auto& corners : pads) {
-      const detail::Bounds pad_bounds = detail::Bounds::of(corners);
-      detail::GeometryPtr pad;  // built only when some object is near enough to matter
-      if (reference) {
+  // Hypothesis scores, for every in-stroke hypothesis whatever later filters said: the
+  // global score must see colliding grasps too (the paper defines negative scores).
+  const auto score_run = [&](std::size_t run) {
+    const GraspFrame* frame = run_frames[run];
+    std::array<NearestMemo, 2> memos;  // per finger
+    std::vector<Candidate> near_objects;
+    std::vector<SegmentCandidate> near_segments;
+    near_objects.reserve(n);
+    for (std::size_t h = runs[run]; h < runs[run + 1]; ++h) {
+      GraspHypothesis& g = hypotheses[h];
+      const std::size_t row = rows[h];
+      if (!within_stroke(g, gripper)) {
+        g.interference_score = kNaN;
+        continue;
+      }
+      double best = cap;
+      const double bottom_z = g.approach_height_m;
+      const detail::PadCorners pads = detail::pad_corners(g, gripper);
+      for (const auto& corners : pads) {
+        const detail::Bounds pad_bounds = detail::Bounds::of(corners);
+        if (reference) {
+          detail::GeometryPtr pad;  // built only when some object is near enough to matter
+          for (const std::size_t j : by_gap[row]) {
+            const detail::ObjectShape& s = shapes.shapes[j];
+            // The pad lies within `reach` of object `row`, so it is at least gap - reach from j.
+            // A positive bound rules out an overlap too; otherwise j may still be penetrated
+            // deeper than the best so far (the score is minus the largest penetration).
+            const double apart_by = shapes.gap[row][j] - reach;
+            if (apart_by > 0 && apart_by >= best) break;
+            if (!(s.top_height > bottom_z)) continue;  // below the fingers: cannot be hit
+            const double box_gap = detail::Bounds::gap(pad_bounds, s.bounds);
+            if (box_gap > 0 && box_gap >= best) continue;
+            if (!pad) pad = detail::pad_geometry(geos, corners);
+            best = std::min(best, pad_distance.signed_distance(pad.get(), corners, g.yaw_rad, j));
+          }
+          continue;
+        }
+        // Candidate objects by their envelope gap (the larger of the table-frame and the
+        // grasp-frame one), nearest first, so that the first exact distances make `best` small
+        // and the envelopes of the others rule them out. Gaps are compared squared.
+        Best pad_best(best);
+        const PadQuery query = make_pad_query(corners, *frame);
+        // The segment nearest to this finger's pad in the previous grasp of the same object and
+        // direction (usually the neighbouring line) is usually nearest again: its exact distance
+        // bounds the search from the start. Any exact distance to an object above the fingers
+        // is a valid bound: the score is the minimum over all of them.
+        NearestMemo& memo = memos[&corners == &pads[0] ? 0 : 1];
+        const bool seeded = memo.object != SIZE_MAX && memo.row == row && memo.yaw == g.yaw_rad &&
+                            shapes.shapes[memo.object].top_height > bottom_z;
+        if (seeded)
+          visit_segment(query, segments[memo.object], frame->shapes[memo.object].segments[memo.segment], memo.object, memo.segment,
+                        pad_best);
+        near_objects.clear();
         for (const std::size_t j : by_gap[row]) {
           const detail::ObjectShape& s = shapes.shapes[j];
-          // The pad lies within `reach` of object `row`, so it is at least gap - reach from j.
-          // A positive bound rules out an overlap too; otherwise j may still be penetrated
-          // deeper than the best so far (the score is minus the largest penetration).
-          const double apart_by = shapes.gap[row][j] - reach;
-          if (apart_by > 0 && apart_by >= best) break;
-          if (!(s.top_height > bottom_z)) continue;  // below the fingers: cannot be hit
-          const double box_gap = detail::Bounds::gap(pad_bounds, s.bounds);
-          if (box_gap > 0 && box_gap >= best) continue;
-          if (!pad) pad = detail::pad_geometry(geos, corners);
-          best = std::min(best, pad_distance.signed_distance(pad.get(), corners, g.yaw_rad, j));
+          const double apart_by = shapes.gap[row][j] - reach - kBoundSlack;
+          if (apart_by > 0 && apart_by >= pad_best.value) break;
+          if (!(s.top_height > bottom_z)) continue;
+          const double table_gap2 = gap2(pad_bounds, s.bounds);
+          const double grasp_gap2 = gap2(query.local, frame->shapes[j].all);
+          const double larger = std::max(table_gap2, grasp_gap2);
+          // A positive table-frame gap is exact (envelopes from the same coordinates), so only
+          // table_gap == 0 can mean an overlap; a grasp-frame gap within the slack may be rounding.
+          const bool may_overlap = !(table_gap2 > 0 || grasp_gap2 > kBoundSlack * kBoundSlack);
+          // A possible overlap is never pruned: it may be deeper than the best so far.
+          if (!may_overlap && pad_best.pruned(larger)) continue;
+          near_objects.push_back({may_overlap ? 0.0 : larger, j});
         }
-        continue;
-      }
-      // Candidate objects by their envelope gap (the larger of the table-frame and the
-      // grasp-frame one), nearest first, so that the first exact distances make `best` small
-      // and the envelopes of the others rule them out. Gaps are compared squared.
-      Best pad_best(best);
-      const PadQuery query = make_pad_query(corners, *frame);
-      // The segment nearest to this finger's pad in the previous grasp of the same object and
-      // direction (usually the neighbouring line) is usually nearest again: its exact distance
-      // bounds the search from the start. Any exact distance to an object above the fingers
-      // is a valid bound: the score is the minimum over all of them.
-      NearestMemo& memo = memos[&corners == &pads[0] ? 0 : 1];
-      const bool seeded = memo.object != SIZE_MAX && memo.row == row && memo.yaw == g.yaw_rad &&
-                          shapes.shapes[memo.object].top_height > bottom_z;
-      if (seeded)
-        visit_segment(query, segments[memo.object], frame->shapes[memo.object].segments[memo.segment], memo.object, memo.segment,
-                      pad_best);
-      near_objects.clear();
-      for (const std::size_t j : by_gap[row]) {
-        const detail::ObjectShape& s = shapes.shapes[j];
-        const double apart_by = shapes.gap[row][j] - reach - kBoundSlack;
-        if (apart_by > 0 && apart_by >= pad_best.value) break;
-        if (!(s.top_height > bottom_z)) continue;
-        const double table_gap2 = gap2(pad_bounds, s.bounds);
-        const double grasp_gap2 = gap2(query.local, frame->shapes[j].all);
-        const double larger = std::max(table_gap2, grasp_gap2);
-        // A positive table-frame gap is exact (envelopes from the same coordinates), so only
-        // table_gap == 0 can mean an overlap; a grasp-frame gap within the slack may be rounding.
-        const bool may_overlap = !(table_gap2 > 0 || grasp_gap2 > kBoundSlack * kBoundSlack);
-        // A possible overlap is never pruned: it may be deeper than the best so far.
-        if (!may_overlap && pad_best.pruned(larger)) continue;
-        near_objects.push_back({may_overlap ? 0.0 : larger, j});
-      }
-      // Overlaps first: the pad's score is minus its largest penetration over every object it
-      // overlaps (no distance and no envelope gap beats a penetration). With `best` <= 0
-      // already (the other pad overlaps) only a deeper overlap can lower it.
-      bool overlapping = false;
-      for (const Candidate& o : near_objects) {
-        if (o.gap != 0) continue;
-        const detail::PadFootprint footprint{&corners, pad_bounds, frame->c, frame->s, query.corners_local, query.local};
-        const VertexDepth vertices = vertex_depth(query, frame->shapes[o.index], segments[o.index]);
-        if (vertices.deep_inside || detail::pad_overlaps(geos, footprint, shapes.shapes[o.index], segments[o.index], pad)) {
-          best = std::min(best, -penetration_depth(query, corners, segments[o.index], *frame, o.index, std::max(0.0, -best), vertices));
-          overlapping = true;
+        // Overlaps first: the pad's score is minus its largest penetration over every object it
+        // overlaps (no distance and no envelope gap beats a penetration). With `best` <= 0
+        // already (the other pad overlaps) only a deeper overlap can lower it.
+        bool overlapping = false;
+        for (const Candidate& o : near_objects) {
+          if (o.gap != 0) continue;
+          const detail::PadFootprint footprint{&corners, pad_bounds, frame->c, frame->s, query.corners_local, query.local};
+          const VertexDepth vertices = vertex_depth(query, frame->shapes[o.index], segments[o.index]);
+          std::array<std::int8_t, 4> corner_in_material{-1, -1, -1, -1};  // answers pad_overlaps took
+          if (vertices.deep_inside ||
+              detail::pad_overlaps(geos, footprint, shapes.shapes[o.index], segments[o.index], &corner_in_material)) {
+            best = std::min(best, -penetration_depth(query, corners, segments[o.index], *frame, o.index, std::max(0.0, -best),
+                                                     vertices, corner_in_material));
+            overlapping = true;
+          }
         }
-      }
-      if (overlapping || !(best > 0)) continue;
-      if (near_objects.empty()) {
-        best = pad_best.value;
-        continue;
-      }
-      std::sort(near_objects.begin(), near_objects.end(), [](const Candidate& a, const Candidate& b) {
-        return a.gap < b.gap || (a.gap == b.gap && a.index < b.index);
-      });
-      // Apart: the nearest boundary segment. A first exact distance, to the nearest segment of
-      // the nearest chunk of the nearest object, makes `best` small; then every other segment
-      // whose envelope could still beat it is collected and visited nearest envelope first.
-      std::size_t seed_object = memo.object, seed_segment = memo.segment;
-      if (!seeded) {
-        seed_object = near_objects.front().index;
-        const auto& chunk_bounds = frame->shapes[seed_object].chunks;
-        std::size_t nearest_chunk = 0;
-        double nearest = INFINITY;
-        for (std::size_t c = 0; c < chunk_bounds.size(); ++c) {
-          const double d2 = gap2(query.local, chunk_bounds[c]);
-          if (d2 < nearest) nearest = d2, nearest_chunk = c;
+        if (overlapping || !(best > 0)) continue;
+        if (near_objects.empty()) {
+          best = pad_best.value;
+          continue;
         }
-        const ObjectSegments& object = segments[seed_object];
-        seed_segment = object.first[nearest_chunk];
-        nearest = INFINITY;
-        for (std::size_t k = object.first[nearest_chunk]; k < object.first[nearest_chunk + 1]; ++k) {
-          const double d2 = gap2(query.local, frame->shapes[seed_object].segments[k]);
-          if (d2 < nearest) nearest = d2, seed_segment = k;
+        std::sort(near_objects.begin(), near_objects.end(), [](const Candidate& a, const Candidate& b) {
+          return a.gap < b.gap || (a.gap == b.gap && a.index < b.index);
+        });
+        // Apart: the nearest boundary segment. A first exact distance, to the nearest segment of
+        // the nearest chunk of the nearest object, makes `best` small; then every other segment
+        // whose envelope could still beat it is collected and visited nearest envelope first.
+        std::size_t seed_object = memo.object, seed_segment = memo.segment;
+        if (!seeded) {
+          seed_object = near_objects.front().index;
+          const auto& chunk_bounds = frame->shapes[seed_object].chunks;
+          std::size_t nearest_chunk = 0;
+          double nearest = INFINITY;
+          for (std::size_t c = 0; c < chunk_bounds.size(); ++c) {
+            const double d2 = gap2(query.local, chunk_bounds[c]);
+            if (d2 < nearest) nearest = d2, nearest_chunk = c;
+          }
+          const ObjectSegments& object = segments[seed_object];
+          seed_segment = object.first[nearest_chunk];
+          nearest = INFINITY;
+          for (std::size_t k = object.first[nearest_chunk]; k < object.first[nearest_chunk + 1]; ++k) {
+            const double d2 = gap2(query.local, frame->shapes[seed_object].segments[k]);
+            if (d2 < nearest) nearest = d2, seed_segment = k;
+          }
+          visit_segment(query, object, frame->shapes[seed_object].segments[seed_segment], seed_object, seed_segment, pad_best);
         }
-        visit_segment(query, object, frame->shapes[seed_object].segments[seed_segment], seed_object, seed_segment, pad_best);
-      }
-      near_segments.clear();
-      for (const Candidate& o : near_objects) {
-        if (pad_best.pruned(o.gap)) break;
-        const std::size_t j = o.index;
-        const auto& chunk_bounds = frame->shapes[j].chunks;
-        const auto& segment_bounds = frame->shapes[j].segments;
-        const auto& group_bounds = frame->shapes[j].groups;
-        const ObjectSegments& object = segments[j];
-        for (std::size_t group = 0; group < group_bounds.size(); ++group) {
-          if (pad_best.pruned(gap2(query.local, group_bounds[group]))) continue;
-          const std::size_t c_end = std::min(chunk_bounds.size(), (group + 1) * kGroupChunks);
-          for (std::size_t c = group * kGroupChunks; c < c_end; ++c) {
-            if (pad_best.pruned(gap2(query.local, chunk_bounds[c]))) continue;
-            for (std::size_t k = object.first[c]; k < object.first[c + 1]; ++k) {
-              const double d2 = gap2(query.local, segment_bounds[k]);
-              if (!pad_best.pruned(d2) && !(j == seed_object && k == seed_segment)) near_segments.push_back({d2, j, k});
+        near_segments.clear();
+        for (const Candidate& o : near_objects) {
+          if (pad_best.pruned(o.gap)) break;
+          const std::size_t j = o.index;
+          const auto& chunk_bounds = frame->shapes[j].chunks;
+          const auto& segment_bounds = frame->shapes[j].segments;
+          const auto& group_bounds = frame->shapes[j].groups;
+          const ObjectSegments& object = segments[j];
+          for (std::size_t group = 0; group < group_bounds.size(); ++group) {
+            if (pad_best.pruned(gap2(query.local, group_bounds[group]))) continue;
+            const std::size_t c_end = std::min(chunk_bounds.size(), (group + 1) * kGroupChunks);
+            for (std::size_t c = group * kGroupChunks; c < c_end; ++c) {
+              if (pad_best.pruned(gap2(query.local, chunk_bounds[c]))) continue;
+              for (std::size_t k = object.first[c]; k < object.first[c + 1]; ++k) {
+                const double d2 = gap2(query.local, segment_bounds[k]);
+                if (!pad_best.pruned(d2) && !(j == seed_object && k == seed_segment)) near_segments.push_back({d2, j, k});
+              }
             }
           }
         }
+        std::sort(near_segments.begin(), near_segments.end(),
+                  [](const SegmentCandidate& a, const SegmentCandidate& b) { return a.gap < b.gap; });
+        for (const SegmentCandidate& q : near_segments) {
+          if (pad_best.pruned(q.gap)) break;
+          visit_segment(query, segments[q.object], frame->shapes[q.object].segments[q.segment], q.object, q.segment, pad_best);
+        }
+        best = pad_best.value;
+        if (pad_best.object != SIZE_MAX) memo = {row, g.yaw_rad, pad_best.object, pad_best.segment};
       }
-      std::sort(near_segments.begin(), near_segments.end(),
-                [](const SegmentCandidate& a, const SegmentCandidate& b) { return a.gap < b.gap; });
-      for (const SegmentCandidate& q : near_segments) {
-        if (pad_best.pruned(q.gap)) break;
-        visit_segment(query, segments[q.object], frame->shapes[q.object].segments[q.segment], q.object, q.segment, pad_best);
-      }
-      best = pad_best.value;
-      if (pad_best.object != SIZE_MAX) memo = {row, g.yaw_rad, pad_best.object, pad_best.segment};
+      g.interference_score = best;
     }
-    g.interference_score = best;
-    score_sum[row] += best;
-    ++score_count[row];
+  };
+  // The reference path's GEOS queries share one context and cache: one thread.
+  if (reference)
+    for (std::size_t r = 0; r + 1 < runs.size(); ++r) score_run(r);
+  else
+    detail::for_each_block(runs.size() - 1, score_run);
+
+  std::vector<double> score_sum(n, 0.0);
+  std::vector<int> score_count(n, 0);
+  for (std::size_t h = 0; h < hypotheses.size(); ++h) {
+    if (!within_stroke(hypotheses[h], gripper)) continue;
+    score_sum[rows[h]] += hypotheses[h].interference_score;
+    ++score_count[rows[h]];
   }
 
   ObjectRanking ranking;
   ranking.object_ids.reserve(n);
   for (const auto& o : scene.objects) ranking.object_ids.push_back(o.id);
-  // (i, j) = 1 when j is within the interference distance of i (GEOS polygon distance, the
-  // exact equivalent of testing j against i's round offset) and rises above the bottom of
+  // (i, j) = 1 when j is within the interference distance of i (polygon distance, the exact
+  // equivalent of testing j against i's round offset: CGAL boundary-segment distances and
+  // point-in-polygon; the reference asks GEOS's prepared distance) and rises above the bottom of
   // the fingers at i's grasp height. Not symmetric in general: the height test uses i's
   // grasp height (docs/results.md).
   ranking.interference.assign(n, std::vector<int>(n, 0));
@@ -418,8 +455,10 @@ ObjectRanking rank(const Scene& scene, std::vector<GraspHypothesis>& hypotheses,
     for (std::size_t j = 0; j < n; ++j)
       if (i != j && shapes.shapes[j].top_height > grasp_height[i] &&
           shapes.gap[i][j] <= gripper.interference_distance &&
-          geos.distance_within(shapes.shapes[i].prepared.get(), shapes.shapes[j].polygon.get(),
-                               gripper.interference_distance))
+          (reference ? geos.distance_within(shapes.shapes[i].prepared.get(), shapes.shapes[j].polygon.get(),
+                                            gripper.interference_distance)
+                     : detail::polygons_within(shapes.shapes[i], segments[i], shapes.shapes[j], segments[j],
+                                               gripper.interference_distance)))
         ranking.interference[i][j] = 1;
   }
   ranking.global_scores.assign(n, kNaN);
@@ -428,14 +467,14 @@ ObjectRanking rank(const Scene& scene, std::vector<GraspHypothesis>& hypotheses,
     const int row_sum = std::accumulate(ranking.interference[i].begin(), ranking.interference[i].end(), 0);
     ranking.global_scores[i] = score_sum[i] / score_count[i] * row_sum;
   }
-  std::vector<std::size_t> rows(n);
-  std::iota(rows.begin(), rows.end(), 0);
-  std::stable_sort(rows.begin(), rows.end(), [&](std::size_t a, std::size_t b) {
+  std::vector<std::size_t> by_score(n);
+  std::iota(by_score.begin(), by_score.end(), 0);
+  std::stable_sort(by_score.begin(), by_score.end(), [&](std::size_t a, std::size_t b) {
     const double sa = ranking.global_scores[a], sb = ranking.global_scores[b];
     if (std::isnan(sa) || std::isnan(sb)) return !std::isnan(sa) && std::isnan(sb);
     return sa > sb;
   });
-  for (std::size_t r : rows) ranking.order.push_back(scene.objects[r].id);
+  for (std::size_t r : by_score) ranking.order.push_back(scene.objects[r].id);
   if (!reference) detail::release_scene_geometry();  // the last user in a plan
   return ranking;
 }

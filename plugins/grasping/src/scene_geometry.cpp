@@ -1,5 +1,7 @@
 #include "scene_geometry.hpp"
 
+#include "parallel.hpp"
+
 #include <CGAL/Polygon_2_algorithms.h>
 #include <CGAL/squared_distance_2.h>
 
@@ -7,6 +9,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <mutex>
+#include <stdexcept>
 
 namespace pilegrasp::grasping::detail {
 
@@ -14,6 +18,67 @@ namespace {
 Bounds merge(const Bounds& a, const Bounds& b) {
   return {std::min(a.xmin, b.xmin), std::min(a.ymin, b.ymin), std::max(a.xmax, b.xmax), std::max(a.ymax, b.ymax)};
 }
+}  // namespace
+
+namespace {
+
+bool in_material_by_rings(const ObjectSegments& shape, const Kernel::Point_2& p);
+
+/// Cells per side at most, and the smallest cell (m): a 12 cm object gets ~2 mm cells.
+constexpr int kGridCells = 64;
+constexpr double kMinCell = 5e-4;
+
+void build_material_grid(ObjectSegments& out, const Bounds& bounds) {
+  ObjectSegments::MaterialGrid& grid = out.grid;
+  const double extent = std::max(bounds.xmax - bounds.xmin, bounds.ymax - bounds.ymin);
+  if (!(extent > 0) || !std::isfinite(extent) || out.segments.empty()) return;  // nx = 0: always ask CGAL
+  const double cell = std::max(kMinCell, extent / kGridCells);
+  grid.x0 = bounds.xmin - cell;  // one cell of margin on each side: the outside region touches every edge
+  grid.y0 = bounds.ymin - cell;
+  grid.inverse_cell = 1.0 / cell;
+  grid.nx = static_cast<int>(std::ceil((bounds.xmax - grid.x0) * grid.inverse_cell)) + 1;
+  grid.ny = static_cast<int>(std::ceil((bounds.ymax - grid.y0) * grid.inverse_cell)) + 1;
+  const std::size_t nx = static_cast<std::size_t>(grid.nx);
+  constexpr std::int8_t kUnknown = 2;
+  grid.cells.assign(nx * static_cast<std::size_t>(grid.ny), kUnknown);
+  // Cells a segment envelope inflated by kGridSlack touches are left to CGAL (the slack is
+  // ~1e8 times the rounding of a cell index, so no touched cell is missed).
+  const auto clamp_index = [](double f, int n) { return std::clamp(static_cast<int>(std::floor(f)), 0, n - 1); };
+  for (const Bounds& b : out.boxes) {
+    const int ix0 = clamp_index((b.xmin - kGridSlack - grid.x0) * grid.inverse_cell, grid.nx);
+    const int ix1 = clamp_index((b.xmax + kGridSlack - grid.x0) * grid.inverse_cell, grid.nx);
+    const int iy0 = clamp_index((b.ymin - kGridSlack - grid.y0) * grid.inverse_cell, grid.ny);
+    const int iy1 = clamp_index((b.ymax + kGridSlack - grid.y0) * grid.inverse_cell, grid.ny);
+    for (int iy = iy0; iy <= iy1; ++iy)
+      std::fill_n(grid.cells.begin() + static_cast<std::ptrdiff_t>(static_cast<std::size_t>(iy) * nx + static_cast<std::size_t>(ix0)),
+                  ix1 - ix0 + 1, std::int8_t{-1});
+  }
+  // Runs of other cells along a row share one answer (touching cells with no boundary between
+  // them), and so does a run touching a run of the row below: that run's answer, else CGAL at the
+  // centre of the run's first cell.
+  for (std::size_t y = 0; y < static_cast<std::size_t>(grid.ny); ++y) {
+    std::int8_t* row = grid.cells.data() + y * nx;
+    const std::int8_t* below = y > 0 ? row - nx : nullptr;
+    for (std::size_t x = 0; x < nx;) {
+      if (row[x] != kUnknown) {
+        ++x;
+        continue;
+      }
+      std::size_t end = x;
+      std::int8_t answer = -1;
+      for (; end < nx && row[end] == kUnknown; ++end)
+        if (answer < 0 && below && below[end] >= 0) answer = below[end];
+      if (answer < 0) {
+        const double cx = grid.x0 + (static_cast<double>(x) + 0.5) / grid.inverse_cell;
+        const double cy = grid.y0 + (static_cast<double>(y) + 0.5) / grid.inverse_cell;
+        answer = in_material_by_rings(out, Kernel::Point_2(cx, cy)) ? 1 : 0;
+      }
+      std::fill(row + x, row + end, answer);
+      x = end;
+    }
+  }
+}
+
 }  // namespace
 
 ObjectSegments object_segments(const ObjectShape& shape) {
@@ -38,10 +103,26 @@ ObjectSegments object_segments(const ObjectShape& shape) {
     for (std::size_t k = 0; k + 1 < ring.size(); ++k) r.emplace_back(ring[k].x(), ring[k].y());
     out.ring_bounds.push_back(Bounds::of(ring));
   }
+  build_material_grid(out, shape.bounds);
   return out;
 }
 
 bool in_material(const ObjectSegments& shape, const Kernel::Point_2& p) {
+  const ObjectSegments::MaterialGrid& grid = shape.grid;
+  if (grid.nx > 0) {
+    const double fx = (p.x() - grid.x0) * grid.inverse_cell, fy = (p.y() - grid.y0) * grid.inverse_cell;
+    // Outside the grid (which covers every ring's envelope) a point is outside every ring.
+    if (!(fx >= 0 && fy >= 0 && fx < grid.nx && fy < grid.ny)) return false;
+    const std::int8_t known = grid.cells[static_cast<std::size_t>(static_cast<int>(fy)) * static_cast<std::size_t>(grid.nx) +
+                                         static_cast<std::size_t>(static_cast<int>(fx))];
+    if (known >= 0) return known == 1;
+  }
+  return in_material_by_rings(shape, p);
+}
+
+namespace {
+
+bool in_material_by_rings(const ObjectSegments& shape, const Kernel::Point_2& p) {
   bool inside = false;
   for (std::size_t r = 0; r < shape.rings.size(); ++r) {
     const auto& ring = shape.rings[r];
@@ -54,6 +135,8 @@ bool in_material(const ObjectSegments& shape, const Kernel::Point_2& p) {
   }
   return inside;
 }
+
+}  // namespace
 
 namespace {
 
@@ -98,6 +181,10 @@ GraspFrame rotation(double yaw) {
 
 thread_local int builds_on_this_thread = 0;
 
+// GEOS contexts and prepared geometries are not to be used by two threads at once; the rare
+// GEOS fallback of pad_overlaps (the parallel filter and ranker) takes this lock.
+std::mutex geos_fallback_mutex;
+
 }  // namespace
 
 PadFootprint pad_footprint(const std::array<Eigen::Vector2d, 4>& corners, double c, double s) {
@@ -112,7 +199,8 @@ PadFootprint pad_footprint(const std::array<Eigen::Vector2d, 4>& corners, double
 }
 
 bool pad_overlaps(const Geos& geos, const PadFootprint& pad, const ObjectShape& shape, const ObjectSegments& segments,
-                  GeometryPtr& pad_geometry_cache) {
+                  std::array<std::int8_t, 4>* corner_in_material) {
+  if (corner_in_material) corner_in_material->fill(-1);
   if (Bounds::gap(pad.table, shape.bounds) > 0) return false;
   constexpr double slack2 = kBoundSlack * kBoundSlack;
   const Bounds& box = pad.local;
@@ -170,7 +258,9 @@ bool pad_overlaps(const Geos& geos, const PadFootprint& pad, const ObjectShape& 
         clear = point_gap2(corner_local, Bounds{near_local[i][0], near_local[i][1], near_local[i][2], near_local[i][3]}) > slack2 ||
                 CGAL::squared_distance(p, segments.segments[near_segment[i]]) > 4 * slack2;
       if (!clear) continue;
-      if (in_material(segments, p)) return true;
+      const bool inside = in_material(segments, p);
+      if (corner_in_material) (*corner_in_material)[corner] = inside ? 1 : 0;
+      if (inside) return true;
       if (n_near == 0) return false;  // boundaries apart and the pad outside: no overlap
       ++outside;
     }
@@ -192,8 +282,37 @@ bool pad_overlaps(const Geos& geos, const PadFootprint& pad, const ObjectShape& 
         }
     if (apart) return false;
   }
-  if (!pad_geometry_cache) pad_geometry_cache = pad_geometry(geos, *pad.corners);
-  return geos.intersects(shape.prepared.get(), pad_geometry_cache.get());
+  const std::lock_guard<std::mutex> lock(geos_fallback_mutex);
+  const GeometryPtr pad_geometry_here = pad_geometry(geos, *pad.corners);
+  return geos.intersects(shape.prepared.get(), pad_geometry_here.get());
+}
+
+bool polygons_within(const ObjectShape& a, const ObjectSegments& a_segments, const ObjectShape& b,
+                     const ObjectSegments& b_segments, double distance) {
+  const double d2 = distance * distance;
+  if (gap2(a.bounds, b.bounds) > d2) return false;
+  for (std::size_t ca = 0; ca < a.chunks.size(); ++ca) {
+    if (gap2(a.chunks[ca].bounds, b.bounds) > d2) continue;
+    for (std::size_t ka = a_segments.first[ca]; ka < a_segments.first[ca + 1]; ++ka) {
+      const Bounds& box_a = a_segments.boxes[ka];
+      if (gap2(box_a, b.bounds) > d2) continue;
+      for (std::size_t cb = 0; cb < b.chunks.size(); ++cb) {
+        if (cb % kGroupChunks == 0 && gap2(box_a, b_segments.group_boxes[cb / kGroupChunks]) > d2) {
+          cb += kGroupChunks - 1;
+          continue;
+        }
+        if (gap2(box_a, b.chunks[cb].bounds) > d2) continue;
+        for (std::size_t kb = b_segments.first[cb]; kb < b_segments.first[cb + 1]; ++kb)
+          if (!(gap2(box_a, b_segments.boxes[kb]) > d2) &&
+              CGAL::squared_distance(a_segments.segments[ka], b_segments.segments[kb]) <= d2)
+            return true;
+      }
+    }
+  }
+  // No boundaries within the distance: the polygons are apart unless one lies in the other.
+  if (a_segments.rings.empty() || b_segments.rings.empty() || a_segments.rings[0].empty() || b_segments.rings[0].empty())
+    return false;
+  return in_material(a_segments, b_segments.rings[0][0]) || in_material(b_segments, a_segments.rings[0][0]);
 }
 
 SceneGeometry::SceneGeometry(const Scene& scene) : shapes_(make_scene_shapes(geos_, scene)) {
@@ -221,6 +340,26 @@ const GraspFrame& SceneGeometry::frame(double yaw) {
   f.shapes.reserve(shapes_.shapes.size());
   for (const auto& shape : shapes_.shapes) f.shapes.push_back(make_shape_frame(shape, f));
   return frames_.emplace(yaw, std::move(f)).first->second;
+}
+
+void SceneGeometry::build_frames(const std::vector<double>& yaws) {
+  std::vector<double> missing;
+  for (const double yaw : yaws)
+    if (!frames_.count(yaw) && std::find(missing.begin(), missing.end(), yaw) == missing.end()) missing.push_back(yaw);
+  std::vector<GraspFrame> built(missing.size());
+  for_each_block(missing.size(), [&](std::size_t k) {
+    GraspFrame f = rotation(missing[k]);
+    f.shapes.reserve(shapes_.shapes.size());
+    for (const auto& shape : shapes_.shapes) f.shapes.push_back(make_shape_frame(shape, f));
+    built[k] = std::move(f);
+  });
+  for (std::size_t k = 0; k < missing.size(); ++k) frames_.emplace(missing[k], std::move(built[k]));
+}
+
+const GraspFrame& SceneGeometry::built_frame(double yaw) const {
+  const auto it = frames_.find(yaw);
+  if (it == frames_.end()) throw std::logic_error("scene geometry: the frame of a direction was not built before use");
+  return it->second;
 }
 
 const SceneGeometry::Cores& SceneGeometry::cores(double tolerance) {
@@ -257,6 +396,17 @@ std::shared_ptr<SceneGeometry> scene_geometry(const Scene& scene) {
 }
 
 void release_scene_geometry() { last.reset(); }
+
+std::vector<bool> in_material(const DetectedObject& object, const std::vector<Eigen::Vector2d>& points, bool grid) {
+  const Geos geos;
+  const ObjectSegments segments = object_segments(make_object_shape(geos, object));
+  std::vector<bool> out;
+  out.reserve(points.size());
+  for (const Eigen::Vector2d& p : points)
+    out.push_back(grid ? in_material(segments, Kernel::Point_2(p.x(), p.y()))
+                       : in_material_by_rings(segments, Kernel::Point_2(p.x(), p.y())));
+  return out;
+}
 
 int scene_geometry_builds() { return builds_on_this_thread; }
 

@@ -10,6 +10,8 @@
 
 #include <CGAL/Simple_cartesian.h>
 
+#include <array>
+#include <cstdint>
 #include <map>
 #include <memory>
 #include <optional>
@@ -41,8 +43,21 @@ struct ObjectSegments {
   /// The (valid) boundary's rings, open (CGAL's point-in-polygon wants no closing duplicate).
   std::vector<std::vector<Kernel::Point_2>> rings;
   std::vector<Bounds> ring_bounds;  ///< [ring] envelope: a point outside it is outside the ring
+  /// A grid over the shape's envelope that answers in_material without CGAL where it can: a
+  /// cell no boundary segment's envelope comes near (kGridSlack) lies in one face of the
+  /// boundary, so every point of it has the answer CGAL gives at its centre; cells that touch
+  /// one another without a boundary between them share it (one CGAL test per connected region).
+  struct MaterialGrid {
+    double x0 = 0, y0 = 0, inverse_cell = 0;
+    int nx = 0, ny = 0;
+    std::vector<std::int8_t> cells;  ///< [iy * nx + ix]: 1 material, 0 outside, -1 ask CGAL
+  } grid;
 };
 ObjectSegments object_segments(const ObjectShape& shape);
+
+/// How near (m) a segment's envelope may come to a grid cell before the cell is left to CGAL:
+/// far above the rounding of a cell index (~1e-17 m), far below any contour detail.
+inline constexpr double kGridSlack = 1e-9;
 
 /// Inside or on the boundary of the shape (a valid (multi)polygon: its rings do not cross, so a
 /// point is in its material when it lies inside an odd number of rings). CGAL point-in-polygon.
@@ -96,9 +111,20 @@ PadFootprint pad_footprint(const std::array<Eigen::Vector2d, 4>& corners, double
 /// without GEOS where that is exact: envelopes apart; an object vertex deeper than kBoundSlack
 /// inside the pad's grasp-frame box; or a pad corner farther than kBoundSlack from every boundary
 /// segment's envelope, whose CGAL point-in-polygon test then only compares coordinates or takes
-/// orientations far from zero. Otherwise GEOS's prepared intersects on `pad` (built on first need).
+/// orientations far from zero. Otherwise (about 0.02 % of pads) GEOS's prepared intersects.
+/// Safe to call from several threads at once on the same shapes: the GEOS fallback (one context
+/// per SceneGeometry, prepared geometries that build their indexes lazily) runs under a lock.
+/// `corner_in_material`, when given: for each pad corner the in_material answer this call took
+/// (1 inside or on the boundary, 0 outside), -1 where it took none.
 bool pad_overlaps(const Geos& geos, const PadFootprint& pad, const ObjectShape& shape, const ObjectSegments& segments,
-                  GeometryPtr& pad_geometry_cache);
+                  std::array<std::int8_t, 4>* corner_in_material = nullptr);
+
+/// Whether two shapes' polygons (holes included) lie within `distance` of each other, as
+/// GEOSPreparedDistanceWithin answers: some pair of boundary segments within it (CGAL
+/// segment-segment distances, envelope-culled), or one polygon inside the other's material
+/// (then their distance is 0; CGAL point-in-polygon on one vertex).
+bool polygons_within(const ObjectShape& a, const ObjectSegments& a_segments, const ObjectShape& b,
+                     const ObjectSegments& b_segments, double distance);
 
 /// Every object's shape and segments, and (lazily) grasp frames and eroded cores, of one scene.
 class SceneGeometry {
@@ -112,6 +138,11 @@ class SceneGeometry {
   [[nodiscard]] const std::vector<ObjectSegments>& segments() const { return segments_; }
   /// Envelopes of every object in the frame of grasp direction `yaw`, built on first use.
   const GraspFrame& frame(double yaw);
+  /// frame(yaw) for every direction of `yaws` at once (the missing ones built in parallel).
+  void build_frames(const std::vector<double>& yaws);
+  /// The frame of a direction frame(yaw) has built already (for readers on several threads,
+  /// which must not build); throws std::logic_error otherwise.
+  [[nodiscard]] const GraspFrame& built_frame(double yaw) const;
 
   /// Every object's polygon eroded by `tolerance` (GEOS round buffer), for the own-object test.
   struct Cores {

@@ -19,6 +19,12 @@ ObjectRanking rank_by_interference_reference(const Scene& scene, std::vector<Gra
 int apply_finger_collision_filter_reference(const Scene& scene, std::vector<GraspHypothesis>& hypotheses,
                                             const FingerCollisionOptions& options = {});
 
+/// Whether each point lies in the material of `object` (closed: boundary included), as the frame
+/// geometry answers it for the filter and the ranker (a per-object grid decided once, CGAL
+/// point-in-polygon only near the boundary; `grid` true), or as CGAL answers it from the rings
+/// alone (`grid` false). The two must agree everywhere: for the grid's tests.
+std::vector<bool> in_material(const DetectedObject& object, const std::vector<Eigen::Vector2d>& points, bool grid);
+
 /// Frees this thread's cached frame geometry. The interference ranker calls it when done: it
 /// runs last in a plan, so every plan builds its frame's geometry afresh (a new frame usually
 /// differs anyway, and a benchmark that plans one frame repeatedly times what a first plan

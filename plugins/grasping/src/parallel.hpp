@@ -1,0 +1,45 @@
+#pragma once
+// Deterministic parallel loops for the grasping stages. The work is cut into blocks fixed by the
+// input, never by the number of threads, and each block writes only its own outputs, so a result
+// is the same bit for bit with one thread or many. oneTBB schedules the blocks (it is also
+// OpenCV's parallel backend on Debian, so the process shares one thread pool); its default
+// concurrency is the process's CPU affinity, and a tbb::global_control set by the caller limits it.
+#include <pilegrasp/types.hpp>
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include <cstddef>
+#include <vector>
+
+namespace pilegrasp::grasping::detail {
+
+/// Calls body(b) for every block b in [0, n_blocks), on the thread pool. An exception thrown by
+/// a body reaches the caller (the first one, when several blocks throw).
+template <class Body>
+void for_each_block(std::size_t n_blocks, const Body& body) {
+  if (n_blocks == 0) return;
+  if (n_blocks == 1) {
+    body(std::size_t{0});
+    return;
+  }
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n_blocks, 1), [&](const tbb::blocked_range<std::size_t>& range) {
+    for (std::size_t b = range.begin(); b != range.end(); ++b) body(b);
+  });
+}
+
+/// Where the runs of consecutive hypotheses with the same object and direction begin, with
+/// hypotheses.size() appended: run r is [begins[r], begins[r + 1]). The sampler emits such runs
+/// (object, then direction), and the grasping stages' per-direction caches and warm starts live
+/// within one run, so runs are their parallel blocks.
+inline std::vector<std::size_t> direction_runs(const std::vector<GraspHypothesis>& hypotheses) {
+  std::vector<std::size_t> begins;
+  for (std::size_t i = 0; i < hypotheses.size(); ++i)
+    if (i == 0 || hypotheses[i].object_id != hypotheses[i - 1].object_id ||
+        !(hypotheses[i].yaw_rad == hypotheses[i - 1].yaw_rad))
+      begins.push_back(i);
+  begins.push_back(hypotheses.size());
+  return begins;
+}
+
+}  // namespace pilegrasp::grasping::detail
