@@ -996,12 +996,16 @@ TEST_CASE("the filters and the ranker give the same results on one thread as on 
   const auto run = [&](const Scene& s, std::vector<GraspHypothesis>& h) {
     h = sample_all(s);
     g::apply_stroke_filter(s.gripper, h);
+    g::apply_friction_cone_filter(s, h);
     g::apply_finger_collision_filter(s, h, options);
+    g::apply_reachability_filter(s, h);
     return g::rank_by_interference(s, h);
   };
   for (const std::uint64_t seed : {1u, 2u}) {
     INFO("seed " << seed);
-    const Scene pile = random_pile(seed);
+    Scene pile = random_pile(seed);
+    // A pure function, as Cell::reachable must be (the filter calls it from several threads).
+    pile.reachable = [](const Pose& p) { return p.position.x() < 0.15; };
     std::vector<GraspHypothesis> serial, parallel;
     ObjectRanking one;
     {
@@ -1015,6 +1019,10 @@ TEST_CASE("the filters and the ranker give the same results on one thread as on 
       const double a = serial[i].interference_score, b = parallel[i].interference_score;
       differ += serial[i].rejected_reason != parallel[i].rejected_reason || (std::isnan(a) ? !std::isnan(b) : !(a == b));
       scored += !std::isnan(a);
+    }
+    for (const std::string prefix : {"stroke:", "friction_cone:", "finger_collision:", "reachability:"}) {
+      INFO(prefix);  // every filter rejected something
+      CHECK(std::count_if(serial.begin(), serial.end(), [&](const GraspHypothesis& h) { return h.rejected_reason.rfind(prefix, 0) == 0; }) > 0);
     }
     CHECK(differ == 0);
     CHECK(scored > 1000);

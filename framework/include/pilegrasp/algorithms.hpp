@@ -17,6 +17,7 @@ struct Scene {
   std::vector<DetectedObject> objects;
   GripperDescription gripper;
   /// Reachability of a tool pose in the table frame (inverse kinematics); null = all reachable.
+  /// Filters may call it from several threads at once (Cell::reachable is a const query).
   std::function<bool(const Pose&)> reachable;
   [[nodiscard]] const DetectedObject* find(int object_id) const {
     for (const auto& o : objects) if (o.id == object_id) return &o;

@@ -72,7 +72,8 @@ class Cell : public PluginBase {
   Status reset(std::uint64_t seed);
   /// Optional ground truth (benchmarks only).
   [[nodiscard]] virtual std::optional<GroundTruth> ground_truth() const { return std::nullopt; }
-  /// Optional reachability check in the table frame (e.g. UR5 inverse kinematics).
+  /// Optional reachability check in the table frame (e.g. UR5 inverse kinematics). The planner's
+  /// filters call it from several threads at once: it must not change shared state.
   [[nodiscard]] virtual bool reachable(const Pose& tool_in_table) const { return true; }
   /// Where picked objects are dropped (table frame), if the cell has a bin.
   [[nodiscard]] virtual std::optional<Eigen::Vector3d> bin_position() const { return std::nullopt; }

@@ -2,6 +2,9 @@
 // border the scene is unobserved: an object cut by the border has a straight false edge there,
 // and its pads land on the part the camera did not see (measured: a sponge and an eraser lying
 // across the image edge failed every grasp, the pads on their unseen halves).
+#include "geos_util.hpp"  // detail::pad_corners
+#include "parallel.hpp"
+
 #include <pilegrasp/grasping/grasping.hpp>
 #include <pilegrasp/status.hpp>
 
@@ -37,31 +40,19 @@ int apply_field_of_view_filter(const Scene& scene, std::vector<GraspHypothesis>&
   const Eigen::Isometry3d table_to_camera = Eigen::Isometry3d(frame.camera_to_table).inverse();
   const double lo_u = options.border_px, hi_u = k.width - 1 - options.border_px;
   const double lo_v = options.border_px, hi_v = k.height - 1 - options.border_px;
-  int rejected = 0;
-  for (auto& g : hypotheses) {
-    if (g.rejected()) continue;
-    const FingerPads pads = finger_pads(g, scene.gripper);
+  return detail::reject_in_runs(hypotheses, [&](const GraspHypothesis& g, std::size_t) -> std::string {
+    const detail::PadCorners pads = detail::pad_corners(g, scene.gripper);
+    const double bottom_z = g.approach_height_m;
     // The pad's footprint at its bottom and at the top of its length: the column it descends through.
-    for (std::size_t f = 0; f < 2 && !g.rejected(); ++f) {
-      for (const double z : {pads.bottom_z, pads.bottom_z + scene.gripper.finger_depth}) {
-        bool outside = false;
-        for (const Eigen::Vector2d& corner : pads.footprints[f]) {
+    for (std::size_t f = 0; f < 2; ++f)
+      for (const double z : {bottom_z, bottom_z + scene.gripper.finger_depth})
+        for (const Eigen::Vector2d& corner : pads[f]) {
           const auto px = project(table_to_camera, k, Eigen::Vector3d(corner.x(), corner.y(), z));
-          if (!px || px->x() < lo_u || px->x() > hi_u || px->y() < lo_v || px->y() > hi_v) {
-            outside = true;
-            break;
-          }
+          if (!px || px->x() < lo_u || px->x() > hi_u || px->y() < lo_v || px->y() > hi_v)
+            return "field_of_view: finger " + std::to_string(f + 1) + " descends outside the camera's view (unobserved space)";
         }
-        if (outside) {
-          g.rejected_reason = "field_of_view: finger " + std::to_string(f + 1) +
-                              " descends outside the camera's view (unobserved space)";
-          ++rejected;
-          break;
-        }
-      }
-    }
-  }
-  return rejected;
+    return {};
+  });
 }
 
 }  // namespace pilegrasp::grasping

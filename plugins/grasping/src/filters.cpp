@@ -11,7 +11,6 @@
 #include <cmath>
 #include <charconv>
 #include <numbers>
-#include <numeric>
 #include <string>
 
 namespace pilegrasp::grasping {
@@ -126,40 +125,30 @@ int apply_finger_collision_filter(const Scene& scene, std::vector<GraspHypothesi
   std::vector<std::size_t> rows(hypotheses.size(), SIZE_MAX);
   for (std::size_t h = 0; h < hypotheses.size(); ++h)
     if (!hypotheses[h].rejected()) rows[h] = shapes.row(hypotheses[h].object_id, "finger_collision", hypotheses[h].index_in_object);
-  const std::vector<std::size_t> runs = detail::direction_runs(hypotheses);
-  std::vector<int> rejected_in_run(runs.size() - 1, 0);
-  detail::for_each_block(runs.size() - 1, [&](std::size_t run) {
-    const double yaw = hypotheses[runs[run]].yaw_rad;
-    const double c = std::cos(yaw), s = std::sin(yaw);
-    for (std::size_t h = runs[run]; h < runs[run + 1]; ++h) {
-      GraspHypothesis& g = hypotheses[h];
-      if (g.rejected()) continue;
-      const std::size_t row = rows[h];
-      if (candidates[row].empty()) continue;
-      const detail::PadCorners pads = detail::pad_corners(g, scene.gripper);
-      const double bottom_z = g.approach_height_m;
-      for (int f = 0; f < 2 && !g.rejected(); ++f) {
-        const detail::PadFootprint footprint = detail::pad_footprint(pads[static_cast<std::size_t>(f)], c, s);
-        for (const std::size_t j : candidates[row]) {
-          const detail::ObjectShape& object = shapes.shapes[j];
-          if (!(object.top_height > bottom_z)) continue;  // the pad passes above it
-          if (detail::Bounds::gap(footprint.table, object.bounds) > 0) continue;
-          const detail::ObjectShape* material = &object;
-          const detail::ObjectSegments* segments = &geometry->segments()[j];
-          if (j == row && cores) {
-            if (!cores->shapes[j]) continue;  // nothing of the object lies deeper than the tolerance
-            material = &*cores->shapes[j];
-            segments = &cores->segments[j];
-          }
-          if (!detail::pad_overlaps(geos, footprint, *material, *segments)) continue;
-          g.rejected_reason = collision_reason(f, j == row, object.id);
-          ++rejected_in_run[run];
-          break;
+  return detail::reject_in_runs(hypotheses, [&](const GraspHypothesis& g, std::size_t h) -> std::string {
+    const std::size_t row = rows[h];
+    if (candidates[row].empty()) return {};
+    const double c = std::cos(g.yaw_rad), s = std::sin(g.yaw_rad);
+    const detail::PadCorners pads = detail::pad_corners(g, scene.gripper);
+    const double bottom_z = g.approach_height_m;
+    for (int f = 0; f < 2; ++f) {
+      const detail::PadFootprint footprint = detail::pad_footprint(pads[static_cast<std::size_t>(f)], c, s);
+      for (const std::size_t j : candidates[row]) {
+        const detail::ObjectShape& object = shapes.shapes[j];
+        if (!(object.top_height > bottom_z)) continue;  // the pad passes above it
+        if (detail::Bounds::gap(footprint.table, object.bounds) > 0) continue;
+        const detail::ObjectShape* material = &object;
+        const detail::ObjectSegments* segments = &geometry->segments()[j];
+        if (j == row && cores) {
+          if (!cores->shapes[j]) continue;  // nothing of the object lies deeper than the tolerance
+          material = &*cores->shapes[j];
+          segments = &cores->segments[j];
         }
+        if (detail::pad_overlaps(geos, footprint, *material, *segments)) return collision_reason(f, j == row, object.id);
       }
     }
+    return {};
   });
-  return std::accumulate(rejected_in_run.begin(), rejected_in_run.end(), 0);
 }
 
 int detail::apply_finger_collision_filter_reference(const Scene& scene, std::vector<GraspHypothesis>& hypotheses,
@@ -225,17 +214,12 @@ int detail::apply_finger_collision_filter_reference(const Scene& scene, std::vec
 
 int apply_reachability_filter(const Scene& scene, std::vector<GraspHypothesis>& hypotheses) {
   if (!scene.reachable) return 0;
-  int rejected = 0;
-  for (auto& g : hypotheses) {
-    if (g.rejected()) continue;
-    if (!scene.reachable(grasp_tool_pose(g))) {
-      g.rejected_reason = "reachability: no inverse-kinematics solution for the tool pose at (" + metres(g.centre.x()) +
-                          ", " + metres(g.centre.y()) + ", " + metres(g.centre.z()) + ") m, yaw " +
-                          degrees(g.yaw_rad) + " deg";
-      ++rejected;
-    }
-  }
-  return rejected;
+  // Scene::reachable may be called from several threads at once (algorithms.hpp).
+  return detail::reject_in_runs(hypotheses, [&](const GraspHypothesis& g, std::size_t) -> std::string {
+    if (scene.reachable(grasp_tool_pose(g))) return {};
+    return "reachability: no inverse-kinematics solution for the tool pose at (" + metres(g.centre.x()) + ", " +
+           metres(g.centre.y()) + ", " + metres(g.centre.z()) + ") m, yaw " + degrees(g.yaw_rad) + " deg";
+  });
 }
 
 int apply_friction_cone_filter(const Scene& scene, std::vector<GraspHypothesis>& hypotheses,
@@ -247,9 +231,7 @@ int apply_friction_cone_filter(const Scene& scene, std::vector<GraspHypothesis>&
   // (cos decreases on (0, pi) only; outside it every contact takes the exact test.)
   const double sure_inside = limit > 0 && limit < std::numbers::pi ? std::cos(limit) + 1e-9 : INFINITY;
   const std::string limit_text = " deg from the closing direction (limit " + degrees(limit) + " deg)";
-  int rejected = 0;
-  for (auto& g : hypotheses) {
-    if (g.rejected()) continue;
+  return detail::reject_in_runs(hypotheses, [&](const GraspHypothesis& g, std::size_t) -> std::string {
     const Eigen::Vector2d d = closing_direction(g);
     // Pad 1 pushes along +d, pad 2 along -d; each push must lie within the contact's cone
     // around its inward normal -u_i.
@@ -266,13 +248,11 @@ int apply_friction_cone_filter(const Scene& scene, std::vector<GraspHypothesis>&
         reason += " normal is ";
         reason += degrees(angle);
         reason += limit_text;
-        g.rejected_reason = std::move(reason);
-        ++rejected;
-        break;
+        return reason;
       }
     }
-  }
-  return rejected;
+    return {};
+  });
 }
 
 }  // namespace pilegrasp::grasping

@@ -10,6 +10,8 @@
 #include <tbb/parallel_for.h>
 
 #include <cstddef>
+#include <numeric>
+#include <string>
 #include <vector>
 
 namespace pilegrasp::grasping::detail {
@@ -40,6 +42,25 @@ inline std::vector<std::size_t> direction_runs(const std::vector<GraspHypothesis
       begins.push_back(i);
   begins.push_back(hypotheses.size());
   return begins;
+}
+
+/// A filter's pass: test(g, h) for every hypothesis g = hypotheses[h] not rejected yet, run by run
+/// on the thread pool; a non-empty reason it returns rejects g. Returns how many it rejected.
+template <class Test>
+int reject_in_runs(std::vector<GraspHypothesis>& hypotheses, const Test& test) {
+  const std::vector<std::size_t> runs = direction_runs(hypotheses);
+  std::vector<int> rejected_in_run(runs.size() - 1, 0);
+  for_each_block(runs.size() - 1, [&](std::size_t run) {
+    for (std::size_t h = runs[run]; h < runs[run + 1]; ++h) {
+      GraspHypothesis& g = hypotheses[h];
+      if (g.rejected()) continue;
+      std::string reason = test(g, h);
+      if (reason.empty()) continue;
+      g.rejected_reason = std::move(reason);
+      ++rejected_in_run[run];
+    }
+  });
+  return std::accumulate(rejected_in_run.begin(), rejected_in_run.end(), 0);
 }
 
 }  // namespace pilegrasp::grasping::detail

@@ -318,8 +318,8 @@ bool polygons_within(const ObjectShape& a, const ObjectSegments& a_segments, con
 SceneGeometry::SceneGeometry(const Scene& scene) : shapes_(make_scene_shapes(geos_, scene)) {
   key_.reserve(scene.objects.size());
   for (const auto& o : scene.objects) key_.push_back({o.id, o.top_height_m, o.polygon_m, o.holes_m});
-  segments_.reserve(shapes_.shapes.size());
-  for (const auto& shape : shapes_.shapes) segments_.push_back(object_segments(shape));
+  segments_.resize(shapes_.shapes.size());
+  for_each_block(segments_.size(), [&](std::size_t i) { segments_[i] = object_segments(shapes_.shapes[i]); });
 }
 
 bool SceneGeometry::built_from(const Scene& scene) const {
@@ -366,17 +366,22 @@ const SceneGeometry::Cores& SceneGeometry::cores(double tolerance) {
   auto it = cores_.find(tolerance);
   if (it != cores_.end()) return it->second;
   Cores cores;
-  cores.shapes.resize(shapes_.shapes.size());
-  cores.segments.resize(shapes_.shapes.size());
-  for (std::size_t i = 0; i < shapes_.shapes.size(); ++i) {
+  const std::size_t n = shapes_.shapes.size();
+  cores.contexts.resize(n);
+  cores.shapes.resize(n);
+  cores.segments.resize(n);
+  for (auto& context : cores.contexts) context = std::make_unique<Geos>();
+  // Each object's polygon is read by one block only, on that block's own context.
+  for_each_block(n, [&](std::size_t i) {
+    const Geos& geos = *cores.contexts[i];
     const ObjectShape& full = shapes_.shapes[i];
-    GeometryPtr core = geos_.own(GEOSBuffer_r(geos_.handle(), full.polygon.get(), -tolerance, 8), "GEOSBuffer");
-    const char empty = GEOSisEmpty_r(geos_.handle(), core.get());
-    if (empty == 2) geos_.fail("GEOSisEmpty");
-    if (empty) continue;
-    cores.shapes[i].emplace(shape_of_valid_polygon(geos_, full.id, full.top_height, std::move(core)));
+    GeometryPtr core = geos.own(GEOSBuffer_r(geos.handle(), full.polygon.get(), -tolerance, 8), "GEOSBuffer");
+    const char empty = GEOSisEmpty_r(geos.handle(), core.get());
+    if (empty == 2) geos.fail("GEOSisEmpty");
+    if (empty) return;
+    cores.shapes[i].emplace(shape_of_valid_polygon(geos, full.id, full.top_height, std::move(core)));
     cores.segments[i] = object_segments(*cores.shapes[i]);
-  }
+  });
   return cores_.emplace(tolerance, std::move(cores)).first->second;
 }
 

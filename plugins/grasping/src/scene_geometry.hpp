@@ -146,6 +146,9 @@ class SceneGeometry {
 
   /// Every object's polygon eroded by `tolerance` (GEOS round buffer), for the own-object test.
   struct Cores {
+    /// One GEOS context per object: the erosions run in parallel, each on its own context (the
+    /// reentrant API's rule). Declared first, so destroyed after the shapes made with them.
+    std::vector<std::unique_ptr<Geos>> contexts;
     std::vector<std::optional<ObjectShape>> shapes;  ///< nullopt: nothing deeper than the tolerance
     std::vector<ObjectSegments> segments;
   };
