@@ -333,15 +333,6 @@ bool SceneGeometry::built_from(const Scene& scene) const {
   return true;
 }
 
-const GraspFrame& SceneGeometry::frame(double yaw) {
-  auto it = frames_.find(yaw);
-  if (it != frames_.end()) return it->second;
-  GraspFrame f = rotation(yaw);
-  f.shapes.reserve(shapes_.shapes.size());
-  for (const auto& shape : shapes_.shapes) f.shapes.push_back(make_shape_frame(shape, f));
-  return frames_.emplace(yaw, std::move(f)).first->second;
-}
-
 void SceneGeometry::build_frames(const std::vector<double>& yaws) {
   std::vector<double> missing;
   for (const double yaw : yaws)

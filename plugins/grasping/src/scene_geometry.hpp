@@ -136,12 +136,11 @@ class SceneGeometry {
   [[nodiscard]] const Geos& geos() const { return geos_; }
   [[nodiscard]] const SceneShapes& shapes() const { return shapes_; }
   [[nodiscard]] const std::vector<ObjectSegments>& segments() const { return segments_; }
-  /// Envelopes of every object in the frame of grasp direction `yaw`, built on first use.
-  const GraspFrame& frame(double yaw);
-  /// frame(yaw) for every direction of `yaws` at once (the missing ones built in parallel).
+  /// Builds the envelopes of every object in the frame of each direction of `yaws` (x along the
+  /// closing direction), those not built yet, in parallel.
   void build_frames(const std::vector<double>& yaws);
-  /// The frame of a direction frame(yaw) has built already (for readers on several threads,
-  /// which must not build); throws std::logic_error otherwise.
+  /// The frame of a direction build_frames has built (for readers on several threads, which must
+  /// not build); throws std::logic_error otherwise.
   [[nodiscard]] const GraspFrame& built_frame(double yaw) const;
 
   /// Every object's polygon eroded by `tolerance` (GEOS round buffer), for the own-object test.
