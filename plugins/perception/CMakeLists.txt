@@ -7,7 +7,7 @@ find_package(PCL 1.13 REQUIRED COMPONENTS common sample_consensus)
 pilegrasp_add_algorithm_library(pilegrasp_perception
   SOURCES src/table_frame.cpp src/object_extraction.cpp src/watershed.cpp src/depth_clusters.cpp
           src/footprint.cpp src/segmenters.cpp src/frame_difference.cpp
-  PRIVATE_LIBS opencv_core opencv_imgproc pcl_common pcl_sample_consensus
+  PRIVATE_LIBS opencv_core opencv_imgproc pcl_common pcl_sample_consensus TBB::tbb
   INCLUDE ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_include_directories(pilegrasp_perception SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
 

@@ -1,7 +1,7 @@
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs)
 pilegrasp_add_test(test_perception
   SOURCES test_segmentation.cpp test_change_detection.cpp synthetic_scene.cpp
-  LIBS pilegrasp_perception opencv_core opencv_imgproc
+  LIBS pilegrasp_perception opencv_core opencv_imgproc TBB::tbb
   TIMEOUT 120 LABELS perception)
 
 # Real scenes (../shared/data) through the host's readers and the configured plugin, as the CLI

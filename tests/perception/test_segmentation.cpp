@@ -6,6 +6,8 @@
 #include <pilegrasp/status.hpp>
 #include <pilegrasp_perception/perception.hpp>
 
+#include <tbb/global_control.h>
+
 #include <cmath>
 #include <thread>
 #include <utility>
@@ -424,4 +426,34 @@ TEST_CASE("reused scratch buffers: every frame gets its own objects", "[percepti
   const Result after = segment(pile);
   CHECK(same_objects(after.first, fresh_pile.first));
   CHECK(same_objects(after.second, fresh_pile.second));
+}
+
+TEST_CASE("segmentation gives the same objects on one thread as on all of them", "[perception]") {
+  // The normals, the crease test and the per-label footprints run on the thread pool, each
+  // writing only its own pixels or slot: compared exactly, not within a tolerance.
+  const auto cam = look_at_camera({-0.45, 0.0, 0.55}, {0.0, 0.0, 0.0});
+  pilegrasp::testing::RenderOptions ro;
+  ro.depth_noise_sd = 0.001;
+  const auto frame = render(eleven_object_pile(3), cam, ro).frame;
+  pp::DepthClusterOptions creases;
+  creases.clusters.crease_angle_deg = 40;
+  std::vector<DetectedObject> one;
+  {
+    const tbb::global_control single(tbb::global_control::max_allowed_parallelism, 1);
+    one = pp::segment_depth_clusters(frame, creases);
+  }
+  const auto all = pp::segment_depth_clusters(frame, creases);
+  REQUIRE(one.size() >= 8);
+  REQUIRE(one.size() == all.size());
+  for (std::size_t i = 0; i < one.size(); ++i) {
+    INFO("object " << i);
+    CHECK(one[i].id == all[i].id);
+    CHECK(one[i].polygon_m == all[i].polygon_m);
+    CHECK(one[i].holes_m == all[i].holes_m);
+    CHECK(one[i].contour_px == all[i].contour_px);
+    CHECK(one[i].top_height_m == all[i].top_height_m);
+    CHECK(one[i].volume_m3 == all[i].volume_m3);
+    CHECK(one[i].confidence == all[i].confidence);
+    CHECK(one[i].mask.data == all[i].mask.data);
+  }
 }

@@ -4,6 +4,8 @@
 #include "label_utils.hpp"
 
 #include <opencv2/imgproc.hpp>
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
 
 #include <algorithm>
 #include <array>
@@ -118,6 +120,17 @@ void depth_clusters(const RgbdFrame& frame, const TableView& view, const Mask& o
       for (int u = u0; u < u1; ++u) visit(u, v, j0 + u, i0 + u);
     }
   };
+  // The same on the thread pool, for a visit that writes only its own pixel's entries (and
+  // reads none that another visit writes), so the result does not depend on the threads.
+  auto for_each_point_parallel = [&](auto&& visit) {
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, point_runs.size(), 16), [&](const tbb::blocked_range<std::size_t>& r) {
+      for (std::size_t k = r.begin(); k != r.end(); ++k) {
+        const auto& [v, u0, u1] = point_runs[k];
+        const std::ptrdiff_t j0 = padded(0, v), i0 = in_frame(0, v);
+        for (int u = u0; u < u1; ++u) visit(u, v, j0 + u, i0 + u);
+      }
+    });
+  };
 
   refill<std::uint8_t>(ws.edge, static_cast<std::size_t>(rw) * rh, 0);
   std::uint8_t* edge = ws.edge.data();
@@ -146,9 +159,12 @@ void depth_clusters(const RgbdFrame& frame, const TableView& view, const Mask& o
       else return false;
       return true;
     };
-    for_each_point([&](int, int, std::ptrdiff_t j, std::ptrdiff_t i) {
+    // Each point writes only its own step and normal (zero: none), and reads only the flags,
+    // which no one writes here; the kNormal flags are set afterwards.
+    for_each_point_parallel([&](int, int, std::ptrdiff_t j, std::ptrdiff_t i) {
       const int k = std::clamp(static_cast<int>(std::lround(radius_px / depth[i])), 1, kMaxStep);
       step[j] = static_cast<std::uint8_t>(k);
+      normal[j] = Vec3{0.0f, 0.0f, 0.0f};
       const float limit = static_cast<float>(k) * link_tolerance(i);
       Vec3 du{}, dv{};
       if (!difference(j, i, k, k, limit, du) || !difference(j, i, k * s, k * static_cast<std::ptrdiff_t>(w), limit, dv)) return;
@@ -157,6 +173,8 @@ void depth_clusters(const RgbdFrame& frame, const TableView& view, const Mask& o
       if (!(len2 > 0)) return;
       const float sign = (nrm.dot(camera - point(i)) >= 0 ? 1.0f : -1.0f) / std::sqrt(len2);
       normal[j] = Vec3{sign * nrm.x, sign * nrm.y, sign * nrm.z};
+    });
+    for_each_point([&](int, int, std::ptrdiff_t j, std::ptrdiff_t) {
       if (normal[j].nonzero()) flags[j] |= kNormal;
     });
     const auto cos_crease = static_cast<float>(std::cos(options.crease_angle_deg * M_PI / 180.0));
@@ -166,7 +184,8 @@ void depth_clusters(const RgbdFrame& frame, const TableView& view, const Mask& o
       dir_j[q] = dirs[q][0] + dirs[q][1] * s;
       dir_i[q] = dirs[q][0] + dirs[q][1] * static_cast<std::ptrdiff_t>(w);
     }
-    for_each_point([&](int u, int v, std::ptrdiff_t j, std::ptrdiff_t i) {
+    // Each point reads the normals (all final) and writes its own edge pixel.
+    for_each_point_parallel([&](int u, int v, std::ptrdiff_t j, std::ptrdiff_t i) {
       const int k = step[j];
       for (int q = 0; q < 4; ++q) {
         // Normals k pixels to either side: a concave turn sharper than the crease angle is

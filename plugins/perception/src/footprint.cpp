@@ -3,10 +3,13 @@
 #include "polygon.hpp"
 
 #include <opencv2/imgproc.hpp>
+#include <tbb/parallel_for.h>
 
 #include <algorithm>
 #include <cmath>
+#include <exception>
 #include <limits>
+#include <optional>
 #include <vector>
 
 namespace pilegrasp::perception {
@@ -144,10 +147,11 @@ std::vector<DetectedObject> objects_from_labels(const RgbdFrame& frame, const Ta
   const Eigen::Matrix3d r = view.camera_to_table.topLeftCorner<3, 3>();
   const Eigen::Vector3d t = view.camera_to_table.topRightCorner<3, 1>();
   const auto& k = frame.intrinsics;
-  std::vector<DetectedObject> objects;
-  for (int l = 1; l <= labels.count; ++l) {
+  // One object per label, each from its own pixels only: the labels are done in parallel, each
+  // into its own slot, and collected in label order.
+  const auto object_of_label = [&](int l) -> std::optional<DetectedObject> {
     const SegmentStats& s = stats[l];
-    if (!s.seen() || s.valid < 3) continue;
+    if (!s.seen() || s.valid < 3) return std::nullopt;
     const cv::Rect box = s.box();
     const Run* own = runs.data() + s.first;
     // Image-space mask and contours (the paper's pixel contours; holes via the hierarchy).
@@ -173,7 +177,7 @@ std::vector<DetectedObject> objects_from_labels(const RgbdFrame& frame, const Ta
     const double mean_pixel_area = valid_area / static_cast<double>(s.valid);
     const cv::Point offset(box.x - 1, box.y - 1);
     const ContourSet image = largest_contour_with_holes(seg, options.min_hole_area / mean_pixel_area, cv::CHAIN_APPROX_NONE);
-    if (image.outer.size() < 3) continue;
+    if (image.outer.size() < 3) return std::nullopt;
 
     Polygon2d outer;
     std::vector<Polygon2d> holes;
@@ -219,7 +223,7 @@ std::vector<DetectedObject> objects_from_labels(const RgbdFrame& frame, const Ta
       if (options.close_cells > 0)
         cv::morphologyEx(grid, grid, cv::MORPH_CLOSE, detail::disc(options.close_cells));
       const ContourSet top_view = largest_contour_with_holes(grid, options.min_hole_area / (cell * cell), cv::CHAIN_APPROX_SIMPLE);
-      if (top_view.outer.size() < 3) continue;
+      if (top_view.outer.size() < 3) return std::nullopt;
       auto to_metres = [&](const std::vector<cv::Point>& c, bool is_hole) {
         std::vector<cv::Point> simple;
         cv::approxPolyDP(c, simple, options.polygon_tolerance / cell, true);
@@ -255,13 +259,13 @@ std::vector<DetectedObject> objects_from_labels(const RgbdFrame& frame, const Ta
       outer = lift(image.outer, false);
       for (const auto& hc : image.holes) holes.push_back(lift(hc, true));
     }
-    if (outer.size() < 3) continue;
+    if (outer.size() < 3) return std::nullopt;
     orient(outer, true);
     for (auto& hp : holes) orient(hp, false);
     double area = detail::signed_area(outer);
     Eigen::Vector2d moment = detail::signed_moment(outer);
     for (const auto& hp : holes) { area += detail::signed_area(hp); moment += detail::signed_moment(hp); }
-    if (area < options.min_area) continue;
+    if (area < options.min_area) return std::nullopt;
 
     DetectedObject o;
     o.contour_px = to_pixel_contour(image.outer, offset);
@@ -280,8 +284,22 @@ std::vector<DetectedObject> objects_from_labels(const RgbdFrame& frame, const Ta
     o.confidence = std::clamp(valid_fraction * (1.0 - 0.5 * shared_fraction), 0.0, 1.0);
     // The mask is stored over the segment's bounding box only (the padded image without its pad).
     o.mask = detail::to_mask(seg(cv::Rect(1, 1, box.width, box.height)), w, h, box.tl());
-    objects.push_back(std::move(o));
-  }
+    return o;
+  };
+  std::vector<std::optional<DetectedObject>> slots(static_cast<std::size_t>(labels.count));
+  std::vector<std::exception_ptr> errors(slots.size());  // the first in label order is reported
+  tbb::parallel_for(1, labels.count + 1, [&](int l) {
+    try {
+      slots[static_cast<std::size_t>(l - 1)] = object_of_label(l);
+    } catch (...) {
+      errors[static_cast<std::size_t>(l - 1)] = std::current_exception();
+    }
+  });
+  for (const auto& e : errors)
+    if (e) std::rethrow_exception(e);
+  std::vector<DetectedObject> objects;
+  for (auto& slot : slots)
+    if (slot) objects.push_back(std::move(*slot));
   std::stable_sort(objects.begin(), objects.end(),
                    [](const DetectedObject& a, const DetectedObject& b) { return a.area_m2 > b.area_m2; });
   for (std::size_t i = 0; i < objects.size(); ++i) objects[i].id = static_cast<int>(i) + 1;
