@@ -8,10 +8,12 @@
 #include <pilegrasp/status.hpp>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <charconv>
 #include <numbers>
 #include <string>
+#include <string_view>
 
 namespace pilegrasp::grasping {
 
@@ -78,7 +80,11 @@ int apply_stroke_filter(const GripperDescription& gripper, std::vector<GraspHypo
 }
 
 detail::PadCorners detail::pad_corners(const GraspHypothesis& grasp, const GripperDescription& gripper) {
-  const Eigen::Vector2d d = closing_direction(grasp);
+  return pad_corners(grasp, gripper, std::cos(grasp.yaw_rad), std::sin(grasp.yaw_rad));
+}
+
+detail::PadCorners detail::pad_corners(const GraspHypothesis& grasp, const GripperDescription& gripper, double c, double s) {
+  const Eigen::Vector2d d(c, s);
   const Eigen::Vector2d across(-d.y(), d.x());
   const double half_w = 0.5 * gripper.finger_width;
   const double near = gripper.approach_clearance;
@@ -129,7 +135,7 @@ int apply_finger_collision_filter(const Scene& scene, std::vector<GraspHypothesi
     const std::size_t row = rows[h];
     if (candidates[row].empty()) return {};
     const double c = std::cos(g.yaw_rad), s = std::sin(g.yaw_rad);
-    const detail::PadCorners pads = detail::pad_corners(g, scene.gripper);
+    const detail::PadCorners pads = detail::pad_corners(g, scene.gripper, c, s);
     const double bottom_z = g.approach_height_m;
     for (int f = 0; f < 2; ++f) {
       const detail::PadFootprint footprint = detail::pad_footprint(pads[static_cast<std::size_t>(f)], c, s);
@@ -231,6 +237,20 @@ int apply_friction_cone_filter(const Scene& scene, std::vector<GraspHypothesis>&
   // (cos decreases on (0, pi) only; outside it every contact takes the exact test.)
   const double sure_inside = limit > 0 && limit < std::numbers::pi ? std::cos(limit) + 1e-9 : INFINITY;
   const std::string limit_text = " deg from the closing direction (limit " + degrees(limit) + " deg)";
+  // Most hypotheses of a pile fail this test, so their reason is written into a stack buffer
+  // and becomes one allocation (the text is degrees()'s, as the other reasons).
+  const auto reason = [&](int contact, double angle) {
+    constexpr std::string_view head = "friction_cone: contact ", middle = " normal is ";
+    std::array<char, 192> buf;
+    char* end = std::copy(head.begin(), head.end(), buf.data());
+    *end++ = static_cast<char>('1' + contact);
+    end = std::copy(middle.begin(), middle.end(), end);
+    end = std::to_chars(end, buf.data() + 64 + head.size() + middle.size(), angle * 180.0 / std::numbers::pi,
+                        std::chars_format::fixed, 1).ptr;
+    const std::size_t limit_length = std::min(limit_text.size(), static_cast<std::size_t>(buf.data() + buf.size() - end));
+    end = std::copy_n(limit_text.data(), limit_length, end);
+    return std::string(buf.data(), end);
+  };
   return detail::reject_in_runs(hypotheses, [&](const GraspHypothesis& g, std::size_t) -> std::string {
     const Eigen::Vector2d d = closing_direction(g);
     // Pad 1 pushes along +d, pad 2 along -d; each push must lie within the contact's cone
@@ -241,15 +261,7 @@ int apply_friction_cone_filter(const Scene& scene, std::vector<GraspHypothesis>&
       const double cosine = std::clamp(inward.dot(push[static_cast<std::size_t>(c)]), -1.0, 1.0);
       if (cosine > sure_inside) continue;
       const double angle = std::acos(cosine);
-      if (angle > limit) {
-        std::string reason = "friction_cone: contact ";
-        reason.reserve(96);
-        reason += static_cast<char>('1' + c);
-        reason += " normal is ";
-        reason += degrees(angle);
-        reason += limit_text;
-        return reason;
-      }
+      if (angle > limit) return reason(c, angle);
     }
     return {};
   });

@@ -195,19 +195,29 @@ ObjectShape shape_of_valid_polygon(const Geos& geos, int id, double top_height, 
   return shape;
 }
 
+void check_new_id(const Scene& scene, std::size_t i) {
+  for (std::size_t j = 0; j < i; ++j)
+    if (scene.objects[j].id == scene.objects[i].id)
+      throw InputError("scene: two objects share id " + std::to_string(scene.objects[i].id));
+}
+
+std::vector<std::vector<double>> bounds_gaps(const std::vector<ObjectShape>& shapes) {
+  const std::size_t n = shapes.size();
+  std::vector<std::vector<double>> gap(n, std::vector<double>(n, 0.0));
+  for (std::size_t i = 0; i < n; ++i)
+    for (std::size_t j = i + 1; j < n; ++j) gap[i][j] = gap[j][i] = Bounds::gap(shapes[i].bounds, shapes[j].bounds);
+  return gap;
+}
+
 SceneShapes make_scene_shapes(const Geos& geos, const Scene& scene) {
   SceneShapes s;
   const std::size_t n = scene.objects.size();
   s.shapes.reserve(n);
   for (std::size_t i = 0; i < n; ++i) {
-    for (std::size_t j = 0; j < i; ++j)
-      if (scene.objects[j].id == scene.objects[i].id)
-        throw InputError("scene: two objects share id " + std::to_string(scene.objects[i].id));
+    check_new_id(scene, i);
     s.shapes.push_back(make_object_shape(geos, scene.objects[i]));
   }
-  s.gap.assign(n, std::vector<double>(n, 0.0));
-  for (std::size_t i = 0; i < n; ++i)
-    for (std::size_t j = i + 1; j < n; ++j) s.gap[i][j] = s.gap[j][i] = Bounds::gap(s.shapes[i].bounds, s.shapes[j].bounds);
+  s.gap = bounds_gaps(s.shapes);
   return s;
 }
 

@@ -119,6 +119,10 @@ struct SceneShapes {
   [[nodiscard]] std::size_t row(int object_id, const std::string& who, int hypothesis_index) const;
 };
 SceneShapes make_scene_shapes(const Geos& geos, const Scene& scene);
+/// Throws InputError when object i shares its id with an object before it.
+void check_new_id(const Scene& scene, std::size_t i);
+/// (i, j): the bounding-box gap between shapes i and j, a lower bound on their distance.
+std::vector<std::vector<double>> bounds_gaps(const std::vector<ObjectShape>& shapes);
 
 /// Farthest a point of a pad footprint can be from its contact (which lies on the object's
 /// contour): so dist(pad, j) >= dist(object, j) - pad_reach.
@@ -157,6 +161,8 @@ class PadDistance {
 /// pad_corners(g, gripper)[f][k] == finger_pads(g, gripper).footprints[f][k].
 using PadCorners = std::array<std::array<Eigen::Vector2d, 4>, 2>;
 PadCorners pad_corners(const GraspHypothesis& grasp, const GripperDescription& gripper);
+/// The same with cos and sin of the grasp's yaw given (as std::cos / std::sin give them).
+PadCorners pad_corners(const GraspHypothesis& grasp, const GripperDescription& gripper, double c, double s);
 
 GeometryPtr pad_geometry(const Geos& geos, const Polygon2d& footprint);
 GeometryPtr pad_geometry(const Geos& geos, const std::array<Eigen::Vector2d, 4>& corners);

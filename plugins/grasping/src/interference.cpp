@@ -142,6 +142,10 @@ struct VertexDepth {
   double depth = 0.0;
   bool inside = false;         ///< some vertex lies in the pad's box
   bool deep_inside = false;    ///< some vertex lies deeper than kBoundSlack in it: pad and object overlap
+  /// [corner]: squared grasp-frame distance from the pad corner to the nearest of those vertices
+  /// (infinite without one): each vertex starts a boundary segment, so the corner is at most
+  /// this far from the boundary (up to rounding), which bounds its search in penetration_depth.
+  std::array<double, 4> corner_vertex2{INFINITY, INFINITY, INFINITY, INFINITY};
 };
 
 VertexDepth vertex_depth(const PadQuery& pad, const ShapeFrame& shape, const ObjectSegments& object) {
@@ -159,6 +163,8 @@ VertexDepth vertex_depth(const PadQuery& pad, const ShapeFrame& shape, const Obj
         const double margin = std::min({v.x() - box.xmin, box.xmax - v.x(), v.y() - box.ymin, box.ymax - v.y()});
         out.deep_inside = out.deep_inside || margin > kBoundSlack;
         out.depth = std::max(out.depth, margin);
+        for (std::size_t corner = 0; corner < 4; ++corner)
+          out.corner_vertex2[corner] = std::min(out.corner_vertex2[corner], (v - pad.corners_local[corner]).squaredNorm());
       }
     }
   }
@@ -167,9 +173,8 @@ VertexDepth vertex_depth(const PadQuery& pad, const ShapeFrame& shape, const Obj
 
 /// The whole depth, from the vertices' part (vertex_depth of the same pad and object).
 double penetration_depth(const PadQuery& pad, const std::array<Eigen::Vector2d, 4>& corners, const ObjectSegments& object,
-                         const GraspFrame& frame, std::size_t j, double floor, const VertexDepth& vertices,
+                         const ShapeFrame& shape, double floor, const VertexDepth& vertices,
                          const std::array<std::int8_t, 4>& corner_in_material) {
-  const detail::ShapeFrame& shape = frame.shapes[j];
   double depth = vertices.depth;
   const bool vertex_inside = vertices.inside;
   std::array<bool, 4> inside{};
@@ -185,13 +190,16 @@ double penetration_depth(const PadQuery& pad, const std::array<Eigen::Vector2d, 
   const double bound2 = n_inside < 4 || vertex_inside ? diagonal2 : INFINITY;
   for (std::size_t corner = 0; corner < 4; ++corner) {
     if (!inside[corner]) continue;
-    const Kernel::Point_2 p(corners[corner].x(), corners[corner].y());
-    const Eigen::Vector2d& local = pad.corners_local[corner];
     // A corner nearer the boundary than the depth found so far (or than `floor`, the caller's
-    // known penetration) cannot raise the maximum: its search stops there.
+    // known penetration) cannot raise the maximum: its search stops there, and a vertex of the
+    // boundary that near it (the same margin for rounding) skips the search.
     const double known = std::max(depth, floor);
     const double known2 = known * known;
-    double nearest2 = bound2;
+    const double vertex_bound2 = vertices.corner_vertex2[corner] * (1 + 1e-9) + kBoundSlack;
+    if (!(vertex_bound2 > known2)) continue;
+    const Kernel::Point_2 p(corners[corner].x(), corners[corner].y());
+    const Eigen::Vector2d& local = pad.corners_local[corner];
+    double nearest2 = std::min(bound2, vertex_bound2);
     for (std::size_t group = 0; group < shape.groups.size() && nearest2 > known2; ++group) {
       if (point_gap2(local, shape.groups[group]) > nearest2) continue;
       const auto [c_begin, c_end] = chunks_of(shape, group);
@@ -276,6 +284,12 @@ ObjectRanking rank(const Scene& scene, std::vector<GraspHypothesis>& hypotheses,
     double gap;  ///< squared
     std::size_t object, segment;
   };
+  struct Neighbour {
+    double apart_by;  ///< lower bound on the distance from any pad of the run's grasps
+    double top_height;
+    detail::Bounds table, grasp;  ///< envelopes in the table frame and the run's grasp frame
+    std::size_t index;
+  };
   struct NearestMemo {
     std::size_t row = SIZE_MAX;
     double yaw = kNaN;
@@ -289,6 +303,16 @@ ObjectRanking rank(const Scene& scene, std::vector<GraspHypothesis>& hypotheses,
     std::vector<Candidate> near_objects;
     std::vector<SegmentCandidate> near_segments;
     near_objects.reserve(n);
+    // The run's object's neighbours in by_gap order, with what the per-pad search reads of them
+    // side by side (the search visits several per pad).
+    std::vector<Neighbour> neighbours;
+    if (!reference && runs[run] < runs[run + 1]) {
+      const std::size_t row = rows[runs[run]];  // one object per run
+      neighbours.reserve(by_gap[row].size());
+      for (const std::size_t j : by_gap[row])
+        neighbours.push_back({shapes.gap[row][j] - reach - kBoundSlack, shapes.shapes[j].top_height, shapes.shapes[j].bounds,
+                              frame->shapes[j].all, j});
+    }
     for (std::size_t h = runs[run]; h < runs[run + 1]; ++h) {
       GraspHypothesis& g = hypotheses[h];
       const std::size_t row = rows[h];
@@ -298,7 +322,9 @@ ObjectRanking rank(const Scene& scene, std::vector<GraspHypothesis>& hypotheses,
       }
       double best = cap;
       const double bottom_z = g.approach_height_m;
-      const detail::PadCorners pads = detail::pad_corners(g, gripper);
+      // The run's frame holds cos and sin of its yaw (the reference path has no frame).
+      const detail::PadCorners pads =
+          reference ? detail::pad_corners(g, gripper) : detail::pad_corners(g, gripper, frame->c, frame->s);
       for (const auto& corners : pads) {
         const detail::Bounds pad_bounds = detail::Bounds::of(corners);
         if (reference) {
@@ -334,13 +360,12 @@ ObjectRanking rank(const Scene& scene, std::vector<GraspHypothesis>& hypotheses,
           visit_segment(query, segments[memo.object], frame->shapes[memo.object].segments[memo.segment], memo.object, memo.segment,
                         pad_best);
         near_objects.clear();
-        for (const std::size_t j : by_gap[row]) {
-          const detail::ObjectShape& s = shapes.shapes[j];
-          const double apart_by = shapes.gap[row][j] - reach - kBoundSlack;
-          if (apart_by > 0 && apart_by >= pad_best.value) break;
-          if (!(s.top_height > bottom_z)) continue;
-          const double table_gap2 = gap2(pad_bounds, s.bounds);
-          const double grasp_gap2 = gap2(query.local, frame->shapes[j].all);
+        for (const Neighbour& o : neighbours) {
+          const std::size_t j = o.index;
+          if (o.apart_by > 0 && o.apart_by >= pad_best.value) break;
+          if (!(o.top_height > bottom_z)) continue;
+          const double table_gap2 = gap2(pad_bounds, o.table);
+          const double grasp_gap2 = gap2(query.local, o.grasp);
           const double larger = std::max(table_gap2, grasp_gap2);
           // A positive table-frame gap is exact (envelopes from the same coordinates), so only
           // table_gap == 0 can mean an overlap; a grasp-frame gap within the slack may be rounding.
@@ -360,8 +385,8 @@ ObjectRanking rank(const Scene& scene, std::vector<GraspHypothesis>& hypotheses,
           std::array<std::int8_t, 4> corner_in_material{-1, -1, -1, -1};  // answers pad_overlaps took
           if (vertices.deep_inside ||
               detail::pad_overlaps(geos, footprint, shapes.shapes[o.index], segments[o.index], &corner_in_material)) {
-            best = std::min(best, -penetration_depth(query, corners, segments[o.index], *frame, o.index, std::max(0.0, -best),
-                                                     vertices, corner_in_material));
+            best = std::min(best, -penetration_depth(query, corners, segments[o.index], frame->shapes[o.index],
+                                                     std::max(0.0, -best), vertices, corner_in_material));
             overlapping = true;
           }
         }

@@ -9,6 +9,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <exception>
 #include <mutex>
 #include <stdexcept>
 
@@ -315,11 +316,29 @@ bool polygons_within(const ObjectShape& a, const ObjectSegments& a_segments, con
   return in_material(a_segments, b_segments.rings[0][0]) || in_material(b_segments, a_segments.rings[0][0]);
 }
 
-SceneGeometry::SceneGeometry(const Scene& scene) : shapes_(make_scene_shapes(geos_, scene)) {
-  key_.reserve(scene.objects.size());
+SceneGeometry::SceneGeometry(const Scene& scene) {
+  const std::size_t n = scene.objects.size();
+  key_.reserve(n);
   for (const auto& o : scene.objects) key_.push_back({o.id, o.top_height_m, o.polygon_m, o.holes_m});
-  segments_.resize(shapes_.shapes.size());
-  for_each_block(segments_.size(), [&](std::size_t i) { segments_[i] = object_segments(shapes_.shapes[i]); });
+  contexts_.resize(n);
+  for (auto& context : contexts_) context = std::make_unique<Geos>();
+  shapes_.shapes.resize(n);
+  segments_.resize(n);
+  std::vector<std::exception_ptr> errors(n);
+  for_each_block(n, [&](std::size_t i) {
+    try {
+      shapes_.shapes[i] = make_object_shape(*contexts_[i], scene.objects[i]);
+      segments_[i] = object_segments(shapes_.shapes[i]);
+    } catch (...) {
+      errors[i] = std::current_exception();
+    }
+  });
+  // make_scene_shapes's order: object i's id is checked against the ones before it, then its shape.
+  for (std::size_t i = 0; i < n; ++i) {
+    check_new_id(scene, i);
+    if (errors[i]) std::rethrow_exception(errors[i]);
+  }
+  shapes_.gap = bounds_gaps(shapes_.shapes);
 }
 
 bool SceneGeometry::built_from(const Scene& scene) const {
@@ -358,13 +377,11 @@ const SceneGeometry::Cores& SceneGeometry::cores(double tolerance) {
   if (it != cores_.end()) return it->second;
   Cores cores;
   const std::size_t n = shapes_.shapes.size();
-  cores.contexts.resize(n);
   cores.shapes.resize(n);
   cores.segments.resize(n);
-  for (auto& context : cores.contexts) context = std::make_unique<Geos>();
-  // Each object's polygon is read by one block only, on that block's own context.
+  // Each object's polygon is read by one block only, on the object's own context.
   for_each_block(n, [&](std::size_t i) {
-    const Geos& geos = *cores.contexts[i];
+    const Geos& geos = *contexts_[i];
     const ObjectShape& full = shapes_.shapes[i];
     GeometryPtr core = geos.own(GEOSBuffer_r(geos.handle(), full.polygon.get(), -tolerance, 8), "GEOSBuffer");
     const char empty = GEOSisEmpty_r(geos.handle(), core.get());

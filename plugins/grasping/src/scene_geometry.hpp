@@ -129,10 +129,13 @@ bool polygons_within(const ObjectShape& a, const ObjectSegments& a_segments, con
 /// Every object's shape and segments, and (lazily) grasp frames and eroded cores, of one scene.
 class SceneGeometry {
  public:
+  /// Builds every object's shape and segments in parallel, each object on its own GEOS context;
+  /// an error is the first failing object's in scene order (as make_scene_shapes reports it).
   explicit SceneGeometry(const Scene& scene);
   SceneGeometry(const SceneGeometry&) = delete;
   SceneGeometry& operator=(const SceneGeometry&) = delete;
 
+  /// A context for the GEOS fallbacks (under their lock), which only read the objects' shapes.
   [[nodiscard]] const Geos& geos() const { return geos_; }
   [[nodiscard]] const SceneShapes& shapes() const { return shapes_; }
   [[nodiscard]] const std::vector<ObjectSegments>& segments() const { return segments_; }
@@ -144,10 +147,8 @@ class SceneGeometry {
   [[nodiscard]] const GraspFrame& built_frame(double yaw) const;
 
   /// Every object's polygon eroded by `tolerance` (GEOS round buffer), for the own-object test.
+  /// The erosions run in parallel, each on its object's context.
   struct Cores {
-    /// One GEOS context per object: the erosions run in parallel, each on its own context (the
-    /// reentrant API's rule). Declared first, so destroyed after the shapes made with them.
-    std::vector<std::unique_ptr<Geos>> contexts;
     std::vector<std::optional<ObjectShape>> shapes;  ///< nullopt: nothing deeper than the tolerance
     std::vector<ObjectSegments> segments;
   };
@@ -165,6 +166,10 @@ class SceneGeometry {
   };
   std::vector<ObjectKey> key_;
   Geos geos_;
+  /// [object]: the GEOS context its shape and cores are made with, so that objects are built in
+  /// parallel (a context, and the geometry factory behind it, is for one thread at a time: GEOS
+  /// results take their input's factory). Declared before them, so destroyed after.
+  std::vector<std::unique_ptr<Geos>> contexts_;
   SceneShapes shapes_;
   std::vector<ObjectSegments> segments_;
   std::map<double, GraspFrame> frames_;
