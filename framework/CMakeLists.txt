@@ -13,7 +13,7 @@ target_include_directories(pilegrasp_framework PUBLIC
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_compile_features(pilegrasp_framework PUBLIC cxx_std_20)
 target_link_libraries(pilegrasp_framework PUBLIC Eigen3::Eigen
-  PRIVATE Boost::filesystem ${CMAKE_DL_LIBS} yaml-cpp spdlog::spdlog)
+  PRIVATE Boost::filesystem ${CMAKE_DL_LIBS} yaml-cpp spdlog::spdlog TBB::tbb)
 target_compile_definitions(pilegrasp_framework PRIVATE
   PILEGRASP_BUILD_PLUGIN_DIR="${PILEGRASP_PLUGIN_BUILD_DIR}"
   PILEGRASP_INSTALL_PLUGIN_DIR="${CMAKE_INSTALL_PREFIX}/${PILEGRASP_PLUGIN_INSTALL_DIR}")

@@ -1,10 +1,12 @@
 #include <pilegrasp/planner.hpp>
 
 #include <spdlog/spdlog.h>
+#include <tbb/parallel_for.h>
 
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <exception>
 #include <limits>
 #include <numeric>
 
@@ -170,7 +172,7 @@ PlanResult Planner::plan(const RgbdFrame& frame, const std::function<bool(const 
     bool reused;
   };
   std::vector<Part> parts;  // scene order
-  std::size_t total = 0;
+  std::vector<const DetectedObject*> to_sample;
   for (const auto& o : r.scene.objects) {
     auto prev = previous_hypotheses_.find(o.id);
     if (!o.changed && prev != previous_hypotheses_.end()) {
@@ -178,11 +180,33 @@ PlanResult Planner::plan(const RgbdFrame& frame, const std::function<bool(const 
       r.hypotheses_reused += static_cast<int>(prev->second.size());
     } else {
       if (o.polygon_m.size() < 3) continue;  // degenerate contour: no hypotheses, logged below
-      fresh.push_back(pipeline_.sampler->sample(r.scene, o));
-      parts.push_back({o.id, &fresh.back(), false});
-      r.hypotheses_regenerated += static_cast<int>(fresh.back().size());
+      parts.push_back({o.id, nullptr, false});
+      to_sample.push_back(&o);
     }
-    total += parts.back().hypotheses->size();
+  }
+  // The objects are sampled in parallel (GraspSampler::sample's contract allows it), each into
+  // its own slot; a failure is reported for the first failing object in scene order, as a
+  // serial loop would.
+  fresh.resize(to_sample.size());
+  {
+    std::vector<std::exception_ptr> errors(to_sample.size());
+    tbb::parallel_for(std::size_t{0}, to_sample.size(), [&](std::size_t k) {
+      try {
+        fresh[k] = pipeline_.sampler->sample(r.scene, *to_sample[k]);
+      } catch (...) {
+        errors[k] = std::current_exception();
+      }
+    });
+    for (const auto& e : errors)
+      if (e) std::rethrow_exception(e);
+  }
+  std::size_t total = 0;
+  for (std::size_t k = 0, f = 0; k < parts.size(); ++k) {
+    if (!parts[k].reused) {
+      parts[k].hypotheses = &fresh[f++];
+      r.hypotheses_regenerated += static_cast<int>(parts[k].hypotheses->size());
+    }
+    total += parts[k].hypotheses->size();
   }
   r.hypotheses.reserve(total);
   for (const Part& p : parts) r.hypotheses.insert(r.hypotheses.end(), p.hypotheses->begin(), p.hypotheses->end());

@@ -7,6 +7,12 @@
 #include <pilegrasp/planner.hpp>
 
 #include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <stdexcept>
+#include <thread>
+
+#include <sched.h>
 #include <cmath>
 #include <memory>
 #include <set>
@@ -45,7 +51,7 @@ class ListedChanges final : public ChangeDetector {
 
 class CountingSampler final : public GraspSampler {
  public:
-  int calls = 0;
+  std::atomic<int> calls = 0;  // the planner samples objects in parallel
  protected:
   void do_configure(const Parameters&) override {}
   std::vector<GraspHypothesis> do_sample(const Scene&, const DetectedObject& object) override {
@@ -84,10 +90,39 @@ class UnitIndex final : public RobustnessIndex {
   }
 };
 
+/// The parallel_lines sampler, plus a record of calls that overlapped in time (each call waits,
+/// up to `patience`, for another to be in flight) and a failure for the listed object ids.
+class OverlapSampler final : public GraspSampler {
+ public:
+  std::atomic<int> in_flight = 0, overlapped = 0;
+  std::set<int> failing;
+  std::chrono::milliseconds patience{500};
+ protected:
+  void do_configure(const Parameters&) override {}
+  std::vector<GraspHypothesis> do_sample(const Scene&, const DetectedObject& object) override {
+    ++in_flight;
+    const auto until = std::chrono::steady_clock::now() + patience;
+    while (in_flight.load() < 2 && std::chrono::steady_clock::now() < until) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    if (in_flight.load() >= 2) ++overlapped;
+    auto out = g::sample_parallel_lines(object, {});
+    --in_flight;
+    if (failing.count(object.id)) throw std::runtime_error("test sampler fails on object " + std::to_string(object.id));
+    return out;
+  }
+};
+
 template <class Interface, class T>
 PluginHandle<Interface> handle(std::unique_ptr<T> p, T*& raw) {
   raw = p.get();
   return PluginHandle<Interface>(nullptr, std::unique_ptr<Interface>(std::move(p)), "test");
+}
+
+/// A frame for the stand-in segmenter (which ignores it).
+RgbdFrame small_frame() {
+  RgbdFrame frame;
+  frame.intrinsics = {16, 4, 10, 10, 8, 2};
+  frame.depth.assign(64, 1.0f);
+  return frame;
 }
 
 Polygon2d box(double x0, double y0, double x1, double y1) { return {{x0, y0}, {x1, y0}, {x1, y1}, {x0, y1}}; }
@@ -152,9 +187,7 @@ TEST_CASE("the planner reuses unchanged objects' hypotheses, unfiltered, in scen
   pipeline.filters.push_back(handle<GraspFilter>(std::make_unique<RejectAll>(), reject));
   pipeline.index = handle<RobustnessIndex>(std::make_unique<UnitIndex>(), index);
 
-  RgbdFrame frame;
-  frame.intrinsics = {16, 4, 10, 10, 8, 2};
-  frame.depth.assign(64, 1.0f);
+  const RgbdFrame frame = small_frame();
 
   std::vector<DetectedObject> scene = {
       object(1, box(0, 0, 0.04, 0.03)),
@@ -217,4 +250,42 @@ TEST_CASE("the planner reuses unchanged objects' hypotheses, unfiltered, in scen
   CHECK(fourth.hypotheses_regenerated == on(fourth_expected, 1) + on(fourth_expected, 4));
   CHECK(fourth.hypotheses_reused == on(fourth_expected, 2) + on(fourth_expected, 3));
   check_same_unfiltered(fourth.hypotheses, fourth_expected);
+}
+
+TEST_CASE("the planner samples objects on several threads, keeps scene order and reports the first failing object") {
+  FixedSegmenter* segmenter = nullptr;
+  OverlapSampler* sampler = nullptr;
+  UnitIndex* index = nullptr;
+  Pipeline pipeline;
+  pipeline.segmenter = handle<Segmenter>(std::make_unique<FixedSegmenter>(), segmenter);
+  pipeline.sampler = handle<GraspSampler>(std::make_unique<OverlapSampler>(), sampler);
+  pipeline.index = handle<RobustnessIndex>(std::make_unique<UnitIndex>(), index);
+  const RgbdFrame frame = small_frame();
+  std::vector<DetectedObject> scene;
+  for (int id = 1; id <= 8; ++id)
+    scene.push_back(id % 2 ? object(id, box(0.1 * id, 0, 0.1 * id + 0.03 + 0.002 * id, 0.04))
+                           : object(id, circle(0.1 * id, 0.2, 0.02 + 0.001 * id, 20)));
+  segmenter->objects = scene;
+  Planner planner(pipeline, GripperDescription{}, PlannerOptions{});
+
+  const PlanResult plan = planner.plan(frame);
+  check_same_unfiltered(plan.hypotheses, sampled(scene));
+  // With several cores to run on (the affinity mask, which the thread pool follows) some calls
+  // ran at the same time; a serial planner leaves every call waiting alone.
+  cpu_set_t cpus;
+  CPU_ZERO(&cpus);
+  if (sched_getaffinity(0, sizeof cpus, &cpus) == 0 && CPU_COUNT(&cpus) > 1) CHECK(sampler->overlapped.load() > 0);
+
+  // Objects 3 and 6 fail: the error is object 3's, as a loop in scene order would report.
+  sampler->failing = {6, 3};
+  sampler->patience = std::chrono::milliseconds(0);
+  Planner failing(pipeline, GripperDescription{}, PlannerOptions{});
+  for (int attempt = 0; attempt < 5; ++attempt) {
+    try {
+      (void)failing.plan(frame);
+      FAIL("the plan should throw");
+    } catch (const std::runtime_error& e) {
+      CHECK(std::string(e.what()) == "test sampler fails on object 3");
+    }
+  }
 }

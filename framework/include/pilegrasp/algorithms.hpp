@@ -66,7 +66,9 @@ class GraspSampler : public PluginBase {
  public:
   static constexpr PluginKind kKind = PluginKind::GraspSampler;
   ~GraspSampler() override;
-  /// Deterministic hypotheses for one object of the scene.
+  /// Deterministic hypotheses for one object of the scene: the same object gives the same list
+  /// whatever else was sampled before. The planner calls this from several threads at once, for
+  /// different objects of one scene, so an implementation must not change shared state.
   std::vector<GraspHypothesis> sample(const Scene& scene, const DetectedObject& object);
  protected:
   virtual std::vector<GraspHypothesis> do_sample(const Scene& scene, const DetectedObject& object) = 0;

@@ -8,6 +8,7 @@
 
 #include <Eigen/Core>
 
+#include <atomic>
 #include <chrono>
 #include <cstdio>
 #include <cstdint>
@@ -70,8 +71,9 @@ class PluginBase {
   void configure(const Parameters& params, const PluginContext& context);
   [[nodiscard]] const std::string& instance_name() const { return context_.instance_name; }
   [[nodiscard]] const PluginContext& context() const { return context_; }
-  /// Duration of the last work-method call (set by the non-virtual wrappers).
-  [[nodiscard]] double last_call_ms() const { return last_call_ms_; }
+  /// Duration of the last work-method call (set by the non-virtual wrappers; of one of them when
+  /// calls overlap, as GraspSampler::sample's may).
+  [[nodiscard]] double last_call_ms() const { return last_call_ms_.load(std::memory_order_relaxed); }
 
  protected:
   virtual void do_configure(const Parameters& params) = 0;
@@ -79,7 +81,8 @@ class PluginBase {
    public:
     explicit CallTimer(const PluginBase& p) : p_(p), t0_(std::chrono::steady_clock::now()) {}
     ~CallTimer() {
-      p_.last_call_ms_ = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0_).count();
+      p_.last_call_ms_.store(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0_).count(),
+                             std::memory_order_relaxed);
     }
    private:
     const PluginBase& p_;
@@ -88,7 +91,7 @@ class PluginBase {
 
  private:
   PluginContext context_;
-  mutable double last_call_ms_ = 0.0;
+  mutable std::atomic<double> last_call_ms_{0.0};
 };
 
 using PluginFactory = std::unique_ptr<PluginBase> (*)();
