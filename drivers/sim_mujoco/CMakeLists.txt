@@ -32,7 +32,9 @@ if(PILEGRASP_BUILD_BENCHMARKS)
   find_package(benchmark QUIET)
   if(benchmark_FOUND)
     add_executable(bench_sim bench/bench_sim.cpp)
-    target_link_libraries(bench_sim PRIVATE pilegrasp_sim benchmark::benchmark)
+    # pilegrasp_perception: BM_PlanTruthMergedPile relabels the segments by the cell's ground truth
+    # and footprints them as the segmenter does (a benchmark's dependency, not the cell's).
+    target_link_libraries(bench_sim PRIVATE pilegrasp_sim pilegrasp_perception benchmark::benchmark)
     # BM_PlanRenderedPile loads the shipped configs and the plugins of this build.
     target_compile_definitions(bench_sim PRIVATE PILEGRASP_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                                                  PILEGRASP_PLUGIN_BUILD_DIR="${PILEGRASP_PLUGIN_BUILD_DIR}")

@@ -1,12 +1,15 @@
 // bench_sim: simulated camera frame, pile reset, a scripted pick cycle (the physics cost
 // of one attempt of the pick loop: approach, descend, close, lift, bin, open), and the whole
-// one-frame plan of the main job on a rendered pile (issue 5's latency, per stage).
+// one-frame plan of the main job on a rendered pile (issue 5's latency, per stage), and the
+// grasp stages of that plan on the segmenter's pieces against the same pieces merged by truth.
 #include <benchmark/benchmark.h>
 #include <pilegrasp/host.hpp>
 #include <pilegrasp/sim/sim_devices.hpp>
+#include <pilegrasp_perception/perception.hpp>
 
 #include <algorithm>
 #include <cmath>
+#include <map>
 
 namespace {
 
@@ -167,5 +170,77 @@ void BM_PlanRenderedPile(benchmark::State& state) {
   state.counters["early_exits"] = early;
 }
 BENCHMARK(BM_PlanRenderedPile)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->Repetitions(5)->ReportAggregatesOnly(true);
+
+/// A segmenter that returns a fixed list of objects (the benchmark's input).
+class FixedSegmenter final : public Segmenter {
+ public:
+  std::vector<DetectedObject> objects;
+ protected:
+  void do_configure(const Parameters&) override {}
+  std::vector<DetectedObject> do_segment(const RgbdFrame&) override { return objects; }
+};
+
+/// How much of the grasp stages' time the over-segmentation costs: BM_PlanRenderedPile's pile
+/// and sim_paper.yaml pipeline, with the segmentation done once up front. Arg 0: the segmenter's
+/// own segments (20 for the 11 objects of this pile); Arg 1: the same pixels relabelled by the
+/// cell's ground truth (each segment joins the true object under its centroid; a segment over
+/// no object stays alone), then footprinted as the segmenter does. Counters as
+/// BM_PlanRenderedPile's; `objects` is the scene's size.
+void BM_PlanTruthMergedPile(benchmark::State& state) {
+  const std::string config = std::string(PILEGRASP_SOURCE_DIR) + "/configs/sim_paper.yaml";
+  Host host = load_host(config, {}, {PILEGRASP_PLUGIN_BUILD_DIR});
+  Devices devices = build_devices(host, 7);
+  auto grabbed = devices.camera->grab(std::chrono::milliseconds(5000));
+  auto truth = devices.cell->ground_truth();
+  if (!grabbed || !truth || !truth->object_at) {
+    state.SkipWithError("no frame or no ground truth from the simulated cell");
+    return;
+  }
+  const RgbdFrame& frame = grabbed.value();
+  Pipeline pipeline = build_pipeline(host, 7);
+  std::vector<DetectedObject> objects = pipeline.segmenter->segment(frame);
+  if (state.range(0) == 1) {
+    namespace pp = pilegrasp::perception;
+    pp::LabelImage labels = pp::labels_from_objects(objects, frame.intrinsics.width, frame.intrinsics.height);
+    std::map<int, int> label_of_segment, label_of_truth;
+    for (const auto& o : objects) {
+      const auto t = truth->object_at(o.centroid_m.x(), o.centroid_m.y());
+      const int key = t ? *t : -1 - o.id;  // no true object under it: a region of its own
+      const auto [it, added] = label_of_truth.emplace(key, static_cast<int>(label_of_truth.size()) + 1);
+      label_of_segment[o.id] = it->second;
+    }
+    for (auto& v : labels.data)
+      if (v != 0) v = label_of_segment.at(v);
+    labels.count = static_cast<int>(label_of_truth.size());
+    labels.bounds = {0, 0, -1, -1};
+    const pp::TableView view = pp::make_table_view(frame, pp::TableSource::Auto, pp::PlaneFitOptions{});
+    objects = pp::objects_from_labels(frame, view, labels, pp::FootprintOptions{});
+  }
+  auto fixed = std::make_unique<FixedSegmenter>();
+  fixed->objects = objects;
+  pipeline.segmenter = PluginHandle<Segmenter>(nullptr, std::unique_ptr<Segmenter>(std::move(fixed)), "fixed");
+  const auto reachable = [&](const Pose& p) { return devices.cell->reachable(p); };
+  StageTimings sum;
+  int hypotheses = 0;
+  for (auto _ : state) {
+    Planner planner(pipeline, *host.config.gripper, planner_options(host.config.loop));
+    const PlanResult r = planner.plan(frame, reachable);
+    sum.sample += r.timings_ms.sample;
+    sum.filter += r.timings_ms.filter;
+    sum.interference += r.timings_ms.interference;
+    sum.robustness += r.timings_ms.robustness;
+    hypotheses = static_cast<int>(r.hypotheses.size());
+    benchmark::DoNotOptimize(r.chosen.has_value());
+  }
+  auto avg = [&](double v) { return benchmark::Counter(v, benchmark::Counter::kAvgIterations); };
+  state.counters["sample_ms"] = avg(sum.sample);
+  state.counters["filter_ms"] = avg(sum.filter);
+  state.counters["interference_ms"] = avg(sum.interference);
+  state.counters["grasp_stages_ms"] = avg(sum.sample + sum.filter + sum.interference);
+  state.counters["robustness_ms"] = avg(sum.robustness);
+  state.counters["hypotheses"] = hypotheses;
+  state.counters["objects"] = static_cast<double>(objects.size());
+}
+BENCHMARK(BM_PlanTruthMergedPile)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->Repetitions(5)->ReportAggregatesOnly(true);
 
 BENCHMARK_MAIN();
