@@ -123,6 +123,42 @@ BENCHMARK(BM_ScriptedPick)->Arg(40)->Arg(200)->Unit(benchmark::kMillisecond)->It
 
 }  // namespace
 
+/// The benchmark loop of the plan benchmarks: a fresh Planner per iteration (the first plan of
+/// a pile, nothing reused) on `frame`, the cell's inverse kinematics as the reachability check.
+/// Counters: the planner's own stage times averaged over the iterations (`grasp_stages_ms` =
+/// sample + filter + interference), and the last plan's hypothesis and evaluation counts.
+void plan_every_iteration(benchmark::State& state, Pipeline& pipeline, const Host& host, const RgbdFrame& frame,
+                          const Cell& cell) {
+  const auto reachable = [&](const Pose& p) { return cell.reachable(p); };
+  StageTimings sum;
+  int hypotheses = 0, exact = 0, early = 0;
+  for (auto _ : state) {
+    Planner planner(pipeline, *host.config.gripper, planner_options(host.config.loop));
+    const PlanResult r = planner.plan(frame, reachable);
+    sum.segment += r.timings_ms.segment;
+    sum.sample += r.timings_ms.sample;
+    sum.filter += r.timings_ms.filter;
+    sum.interference += r.timings_ms.interference;
+    sum.robustness += r.timings_ms.robustness;
+    sum.total += r.timings_ms.total;
+    hypotheses = static_cast<int>(r.hypotheses.size());
+    exact = r.exact_evaluations;
+    early = r.early_exits;
+    benchmark::DoNotOptimize(r.chosen.has_value());
+  }
+  auto avg = [&](double v) { return benchmark::Counter(v, benchmark::Counter::kAvgIterations); };
+  state.counters["segment_ms"] = avg(sum.segment);
+  state.counters["sample_ms"] = avg(sum.sample);
+  state.counters["filter_ms"] = avg(sum.filter);
+  state.counters["interference_ms"] = avg(sum.interference);
+  state.counters["grasp_stages_ms"] = avg(sum.sample + sum.filter + sum.interference);
+  state.counters["robustness_ms"] = avg(sum.robustness);
+  state.counters["total_ms"] = avg(sum.total);
+  state.counters["hypotheses"] = hypotheses;
+  state.counters["exact"] = exact;
+  state.counters["early_exits"] = early;
+}
+
 /// Planner::plan on one rendered 11-object pile (the simulated Kinect's noisy frame), with the
 /// plugins and parameters of a shipped config: the first plan of a pile, where every object is
 /// new (a fresh Planner each iteration, so nothing is reused). Stage times are the planner's own
@@ -141,33 +177,7 @@ void BM_PlanRenderedPile(benchmark::State& state) {
   }
   Host host = load_host(config, {}, {PILEGRASP_PLUGIN_BUILD_DIR});
   Pipeline pipeline = build_pipeline(host, 7);
-  const auto reachable = [&](const Pose& p) { return devices.cell->reachable(p); };
-  StageTimings sum;
-  int hypotheses = 0, exact = 0, early = 0;
-  for (auto _ : state) {
-    Planner planner(pipeline, *host.config.gripper, planner_options(host.config.loop));
-    const PlanResult r = planner.plan(frame.value(), reachable);
-    sum.segment += r.timings_ms.segment;
-    sum.sample += r.timings_ms.sample;
-    sum.filter += r.timings_ms.filter;
-    sum.interference += r.timings_ms.interference;
-    sum.robustness += r.timings_ms.robustness;
-    sum.total += r.timings_ms.total;
-    hypotheses = static_cast<int>(r.hypotheses.size());
-    exact = r.exact_evaluations;
-    early = r.early_exits;
-    benchmark::DoNotOptimize(r.chosen.has_value());
-  }
-  auto avg = [&](double v) { return benchmark::Counter(v, benchmark::Counter::kAvgIterations); };
-  state.counters["segment_ms"] = avg(sum.segment);
-  state.counters["sample_ms"] = avg(sum.sample);
-  state.counters["filter_ms"] = avg(sum.filter);
-  state.counters["interference_ms"] = avg(sum.interference);
-  state.counters["robustness_ms"] = avg(sum.robustness);
-  state.counters["total_ms"] = avg(sum.total);
-  state.counters["hypotheses"] = hypotheses;
-  state.counters["exact"] = exact;
-  state.counters["early_exits"] = early;
+  plan_every_iteration(state, pipeline, host, frame.value(), *devices.cell);
 }
 BENCHMARK(BM_PlanRenderedPile)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->Repetitions(5)->ReportAggregatesOnly(true);
 
@@ -185,7 +195,7 @@ class FixedSegmenter final : public Segmenter {
 /// own segments (20 for the 11 objects of this pile); Arg 1: the same pixels relabelled by the
 /// cell's ground truth (each segment joins the true object under its centroid; a segment over
 /// no object stays alone), then footprinted as the segmenter does. Counters as
-/// BM_PlanRenderedPile's; `objects` is the scene's size.
+/// BM_PlanRenderedPile's (segment_ms is the fixed list's copy); `objects` is the scene's size.
 void BM_PlanTruthMergedPile(benchmark::State& state) {
   const std::string config = std::string(PILEGRASP_SOURCE_DIR) + "/configs/sim_paper.yaml";
   Host host = load_host(config, {}, {PILEGRASP_PLUGIN_BUILD_DIR});
@@ -219,26 +229,7 @@ void BM_PlanTruthMergedPile(benchmark::State& state) {
   auto fixed = std::make_unique<FixedSegmenter>();
   fixed->objects = objects;
   pipeline.segmenter = PluginHandle<Segmenter>(nullptr, std::unique_ptr<Segmenter>(std::move(fixed)), "fixed");
-  const auto reachable = [&](const Pose& p) { return devices.cell->reachable(p); };
-  StageTimings sum;
-  int hypotheses = 0;
-  for (auto _ : state) {
-    Planner planner(pipeline, *host.config.gripper, planner_options(host.config.loop));
-    const PlanResult r = planner.plan(frame, reachable);
-    sum.sample += r.timings_ms.sample;
-    sum.filter += r.timings_ms.filter;
-    sum.interference += r.timings_ms.interference;
-    sum.robustness += r.timings_ms.robustness;
-    hypotheses = static_cast<int>(r.hypotheses.size());
-    benchmark::DoNotOptimize(r.chosen.has_value());
-  }
-  auto avg = [&](double v) { return benchmark::Counter(v, benchmark::Counter::kAvgIterations); };
-  state.counters["sample_ms"] = avg(sum.sample);
-  state.counters["filter_ms"] = avg(sum.filter);
-  state.counters["interference_ms"] = avg(sum.interference);
-  state.counters["grasp_stages_ms"] = avg(sum.sample + sum.filter + sum.interference);
-  state.counters["robustness_ms"] = avg(sum.robustness);
-  state.counters["hypotheses"] = hypotheses;
+  plan_every_iteration(state, pipeline, host, frame, *devices.cell);
   state.counters["objects"] = static_cast<double>(objects.size());
 }
 BENCHMARK(BM_PlanTruthMergedPile)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->Repetitions(5)->ReportAggregatesOnly(true);
