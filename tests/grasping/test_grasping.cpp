@@ -10,6 +10,8 @@
 #include <tbb/global_control.h>
 
 #include <algorithm>
+#include <map>
+#include <tuple>
 #include <cstdint>
 #include <random>
 #include <cmath>
@@ -817,6 +819,44 @@ TEST_CASE("a pad overlapping two objects scores minus the larger penetration") {
     }
   }
   CHECK(along_x > 0);
+}
+
+TEST_CASE("a pad shared by several pairs of one line scores as it does on its own") {
+  // A line across a ring meets it four times: two wall grasps and the outer one, which shares
+  // each of its pads with a wall grasp. The ranker scores such a pad once per run and reuses the
+  // result when the other pad leaves the bound no higher; each score must still be the one the
+  // hypothesis gets when it is ranked alone (no other pad of its run scored before it) and the
+  // reference's. Neighbours: one touching the ring on +x (pads land on it: penetrations), one
+  // 12 mm below it (clear distances), one low enough for the fingers to pass over it.
+  const DetectedObject ring = object(1, circle(0, 0, 0.03, 64), 0.04, {circle(0, 0, 0.018, 64, false)});
+  Scene scene;
+  scene.objects = {ring, object(2, box(0.03, -0.02, 0.08, 0.05), 0.05), object(3, box(-0.06, -0.1, 0.02, -0.042), 0.05),
+                   object(4, box(-0.09, -0.03, -0.035, 0.03), 0.001)};
+  const std::vector<GraspHypothesis> h = scored(scene, 1);  // checks the reference's scores too
+  // Pads that occur in more than one in-stroke hypothesis (same direction, finger and contact).
+  std::map<std::tuple<double, int, double, double>, int> uses;
+  for (const auto& x : h)
+    if (!std::isnan(x.interference_score))
+      for (int f = 0; f < 2; ++f)
+        ++uses[{x.yaw_rad, f, x.contacts[f].position.x(), x.contacts[f].position.y()}];
+  int sharing = 0, negative = 0, positive = 0;
+  for (std::size_t i = 0; i < h.size(); ++i) {
+    INFO("hypothesis " << i);
+    if (std::isnan(h[i].interference_score)) continue;
+    bool shared = false;
+    for (int f = 0; f < 2; ++f)
+      shared = shared || uses[{h[i].yaw_rad, f, h[i].contacts[f].position.x(), h[i].contacts[f].position.y()}] > 1;
+    if (!shared) continue;
+    ++sharing;
+    negative += h[i].interference_score < 0;
+    positive += h[i].interference_score > 0 && h[i].interference_score < 0.1;
+    std::vector<GraspHypothesis> alone{h[i]};
+    g::rank_by_interference(scene, alone);
+    CHECK(alone[0].interference_score == h[i].interference_score);  // the same minimum, bit for bit
+  }
+  CHECK(sharing > 100);
+  CHECK(negative > 10);
+  CHECK(positive > 10);
 }
 
 TEST_CASE("penetration depth into a repaired self-crossing contour (GEOSClipByRect fails on it) is computed") {

@@ -126,12 +126,13 @@ BENCHMARK(BM_ScriptedPick)->Arg(40)->Arg(200)->Unit(benchmark::kMillisecond)->It
 /// The benchmark loop of the plan benchmarks: a fresh Planner per iteration (the first plan of
 /// a pile, nothing reused) on `frame`, the cell's inverse kinematics as the reachability check.
 /// Counters: the planner's own stage times averaged over the iterations (`grasp_stages_ms` =
-/// sample + filter + interference), and the last plan's hypothesis and evaluation counts.
+/// sample + filter + interference; each filter's own time), and the last plan's hypothesis and evaluation counts.
 void plan_every_iteration(benchmark::State& state, Pipeline& pipeline, const Host& host, const RgbdFrame& frame,
                           const Cell& cell) {
   const auto reachable = [&](const Pose& p) { return cell.reachable(p); };
   StageTimings sum;
   int hypotheses = 0, exact = 0, early = 0;
+  std::vector<double> filter_sum(pipeline.filters.size(), 0.0);
   for (auto _ : state) {
     Planner planner(pipeline, *host.config.gripper, planner_options(host.config.loop));
     const PlanResult r = planner.plan(frame, reachable);
@@ -141,6 +142,7 @@ void plan_every_iteration(benchmark::State& state, Pipeline& pipeline, const Hos
     sum.interference += r.timings_ms.interference;
     sum.robustness += r.timings_ms.robustness;
     sum.total += r.timings_ms.total;
+    for (std::size_t f = 0; f < filter_sum.size(); ++f) filter_sum[f] += pipeline.filters[f]->last_call_ms();
     hypotheses = static_cast<int>(r.hypotheses.size());
     exact = r.exact_evaluations;
     early = r.early_exits;
@@ -154,6 +156,9 @@ void plan_every_iteration(benchmark::State& state, Pipeline& pipeline, const Hos
   state.counters["grasp_stages_ms"] = avg(sum.sample + sum.filter + sum.interference);
   state.counters["robustness_ms"] = avg(sum.robustness);
   state.counters["total_ms"] = avg(sum.total);
+  // Each filter's share of filter_ms (its own call timer), by position and plugin name.
+  for (std::size_t f = 0; f < filter_sum.size(); ++f)
+    state.counters["filter" + std::to_string(f) + "_" + pipeline.filters[f].plugin_name() + "_ms"] = avg(filter_sum[f]);
   state.counters["hypotheses"] = hypotheses;
   state.counters["exact"] = exact;
   state.counters["early_exits"] = early;

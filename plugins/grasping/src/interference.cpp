@@ -295,11 +295,22 @@ ObjectRanking rank(const Scene& scene, std::vector<GraspHypothesis>& hypotheses,
     double yaw = kNaN;
     std::size_t object = SIZE_MAX, segment = 0;
   };
+  // A pad already scored in this run: pairs of one line that share a hit (a line crossing the
+  // contour four times gives three pairs) put the same pad at the same place. Its search from the
+  // bound `before` ended at `after` = min(before, s), s its own score; from any bound b <= before,
+  // min(b, s) = min(b, after), so the search is not repeated.
+  struct ScoredPad {
+    double x = kNaN, y = kNaN;  ///< the contact's position (with the run's direction, the pad's corners)
+    double before = 0, after = 0;
+  };
+  constexpr std::size_t kScoredPads = 8;  // per finger: one line's pairs are consecutive
   // Hypothesis scores, for every in-stroke hypothesis whatever later filters said: the
   // global score must see colliding grasps too (the paper defines negative scores).
   const auto score_run = [&](std::size_t run) {
     const GraspFrame* frame = run_frames[run];
     std::array<NearestMemo, 2> memos;  // per finger
+    std::array<std::array<ScoredPad, kScoredPads>, 2> scored{};  // per finger, the last pads scored
+    std::array<std::size_t, 2> scored_next{0, 0};
     std::vector<Candidate> near_objects;
     std::vector<SegmentCandidate> near_segments;
     near_objects.reserve(n);
@@ -313,6 +324,115 @@ ObjectRanking rank(const Scene& scene, std::vector<GraspHypothesis>& hypotheses,
         neighbours.push_back({shapes.gap[row][j] - reach - kBoundSlack, shapes.shapes[j].top_height, shapes.shapes[j].bounds,
                               frame->shapes[j].all, j});
     }
+    // One pad's search (the non-reference path): lowers `best` to min(best, the pad's score).
+    const auto score_pad = [&](const std::array<Eigen::Vector2d, 4>& corners, const detail::Bounds& pad_bounds,
+                               std::size_t finger, const GraspHypothesis& g, std::size_t row, double& best) {
+      const double bottom_z = g.approach_height_m;
+      // Candidate objects by their envelope gap (the larger of the table-frame and the
+      // grasp-frame one), nearest first, so that the first exact distances make `best` small
+      // and the envelopes of the others rule them out. Gaps are compared squared.
+      Best pad_best(best);
+      const PadQuery query = make_pad_query(corners, *frame);
+      // The segment nearest to this finger's pad in the previous grasp of the same object and
+      // direction (usually the neighbouring line) is usually nearest again: its exact distance
+      // bounds the search from the start. Any exact distance to an object above the fingers
+      // is a valid bound: the score is the minimum over all of them.
+      NearestMemo& memo = memos[finger];
+      const bool seeded = memo.object != SIZE_MAX && memo.row == row && memo.yaw == g.yaw_rad &&
+                          shapes.shapes[memo.object].top_height > bottom_z;
+      if (seeded)
+        visit_segment(query, segments[memo.object], frame->shapes[memo.object].segments[memo.segment], memo.object, memo.segment,
+                      pad_best);
+      near_objects.clear();
+      for (const Neighbour& o : neighbours) {
+        const std::size_t j = o.index;
+        if (o.apart_by > 0 && o.apart_by >= pad_best.value) break;
+        if (!(o.top_height > bottom_z)) continue;
+        const double table_gap2 = gap2(pad_bounds, o.table);
+        const double grasp_gap2 = gap2(query.local, o.grasp);
+        const double larger = std::max(table_gap2, grasp_gap2);
+        // A positive table-frame gap is exact (envelopes from the same coordinates), so only
+        // table_gap == 0 can mean an overlap; a grasp-frame gap within the slack may be rounding.
+        const bool may_overlap = !(table_gap2 > 0 || grasp_gap2 > kBoundSlack * kBoundSlack);
+        // A possible overlap is never pruned: it may be deeper than the best so far.
+        if (!may_overlap && pad_best.pruned(larger)) continue;
+        near_objects.push_back({may_overlap ? 0.0 : larger, j});
+      }
+      // Overlaps first: the pad's score is minus its largest penetration over every object it
+      // overlaps (no distance and no envelope gap beats a penetration). With `best` <= 0
+      // already (the other pad overlaps) only a deeper overlap can lower it.
+      bool overlapping = false;
+      for (const Candidate& o : near_objects) {
+        if (o.gap != 0) continue;
+        const detail::PadFootprint footprint{&corners, pad_bounds, frame->c, frame->s, query.corners_local, query.local};
+        const VertexDepth vertices = vertex_depth(query, frame->shapes[o.index], segments[o.index]);
+        std::array<std::int8_t, 4> corner_in_material{-1, -1, -1, -1};  // answers pad_overlaps took
+        if (vertices.deep_inside ||
+            detail::pad_overlaps(geos, footprint, shapes.shapes[o.index], segments[o.index], &corner_in_material)) {
+          best = std::min(best, -penetration_depth(query, corners, segments[o.index], frame->shapes[o.index],
+                                                   std::max(0.0, -best), vertices, corner_in_material));
+          overlapping = true;
+        }
+      }
+      if (overlapping || !(best > 0)) return;
+      if (near_objects.empty()) {
+        best = pad_best.value;
+        return;
+      }
+      std::sort(near_objects.begin(), near_objects.end(), [](const Candidate& a, const Candidate& b) {
+        return a.gap < b.gap || (a.gap == b.gap && a.index < b.index);
+      });
+      // Apart: the nearest boundary segment. A first exact distance, to the nearest segment of
+      // the nearest chunk of the nearest object, makes `best` small; then every other segment
+      // whose envelope could still beat it is collected and visited nearest envelope first.
+      std::size_t seed_object = memo.object, seed_segment = memo.segment;
+      if (!seeded) {
+        seed_object = near_objects.front().index;
+        const auto& chunk_bounds = frame->shapes[seed_object].chunks;
+        std::size_t nearest_chunk = 0;
+        double nearest = INFINITY;
+        for (std::size_t c = 0; c < chunk_bounds.size(); ++c) {
+          const double d2 = gap2(query.local, chunk_bounds[c]);
+          if (d2 < nearest) nearest = d2, nearest_chunk = c;
+        }
+        const ObjectSegments& object = segments[seed_object];
+        seed_segment = object.first[nearest_chunk];
+        nearest = INFINITY;
+        for (std::size_t k = object.first[nearest_chunk]; k < object.first[nearest_chunk + 1]; ++k) {
+          const double d2 = gap2(query.local, frame->shapes[seed_object].segments[k]);
+          if (d2 < nearest) nearest = d2, seed_segment = k;
+        }
+        visit_segment(query, object, frame->shapes[seed_object].segments[seed_segment], seed_object, seed_segment, pad_best);
+      }
+      near_segments.clear();
+      for (const Candidate& o : near_objects) {
+        if (pad_best.pruned(o.gap)) break;
+        const std::size_t j = o.index;
+        const auto& chunk_bounds = frame->shapes[j].chunks;
+        const auto& segment_bounds = frame->shapes[j].segments;
+        const auto& group_bounds = frame->shapes[j].groups;
+        const ObjectSegments& object = segments[j];
+        for (std::size_t group = 0; group < group_bounds.size(); ++group) {
+          if (pad_best.pruned(gap2(query.local, group_bounds[group]))) continue;
+          const std::size_t c_end = std::min(chunk_bounds.size(), (group + 1) * kGroupChunks);
+          for (std::size_t c = group * kGroupChunks; c < c_end; ++c) {
+            if (pad_best.pruned(gap2(query.local, chunk_bounds[c]))) continue;
+            for (std::size_t k = object.first[c]; k < object.first[c + 1]; ++k) {
+              const double d2 = gap2(query.local, segment_bounds[k]);
+              if (!pad_best.pruned(d2) && !(j == seed_object && k == seed_segment)) near_segments.push_back({d2, j, k});
+            }
+          }
+        }
+      }
+      std::sort(near_segments.begin(), near_segments.end(),
+                [](const SegmentCandidate& a, const SegmentCandidate& b) { return a.gap < b.gap; });
+      for (const SegmentCandidate& q : near_segments) {
+        if (pad_best.pruned(q.gap)) break;
+        visit_segment(query, segments[q.object], frame->shapes[q.object].segments[q.segment], q.object, q.segment, pad_best);
+      }
+      best = pad_best.value;
+      if (pad_best.object != SIZE_MAX) memo = {row, g.yaw_rad, pad_best.object, pad_best.segment};
+    };
     for (std::size_t h = runs[run]; h < runs[run + 1]; ++h) {
       GraspHypothesis& g = hypotheses[h];
       const std::size_t row = rows[h];
@@ -326,6 +446,7 @@ ObjectRanking rank(const Scene& scene, std::vector<GraspHypothesis>& hypotheses,
       const detail::PadCorners pads =
           reference ? detail::pad_corners(g, gripper) : detail::pad_corners(g, gripper, frame->c, frame->s);
       for (const auto& corners : pads) {
+        const std::size_t finger = &corners == &pads[0] ? 0 : 1;
         const detail::Bounds pad_bounds = detail::Bounds::of(corners);
         if (reference) {
           detail::GeometryPtr pad;  // built only when some object is near enough to matter
@@ -344,114 +465,22 @@ ObjectRanking rank(const Scene& scene, std::vector<GraspHypothesis>& hypotheses,
           }
           continue;
         }
-        // Candidate objects by their envelope gap (the larger of the table-frame and the
-        // grasp-frame one), nearest first, so that the first exact distances make `best` small
-        // and the envelopes of the others rule them out. Gaps are compared squared.
-        Best pad_best(best);
-        const PadQuery query = make_pad_query(corners, *frame);
-        // The segment nearest to this finger's pad in the previous grasp of the same object and
-        // direction (usually the neighbouring line) is usually nearest again: its exact distance
-        // bounds the search from the start. Any exact distance to an object above the fingers
-        // is a valid bound: the score is the minimum over all of them.
-        NearestMemo& memo = memos[&corners == &pads[0] ? 0 : 1];
-        const bool seeded = memo.object != SIZE_MAX && memo.row == row && memo.yaw == g.yaw_rad &&
-                            shapes.shapes[memo.object].top_height > bottom_z;
-        if (seeded)
-          visit_segment(query, segments[memo.object], frame->shapes[memo.object].segments[memo.segment], memo.object, memo.segment,
-                        pad_best);
-        near_objects.clear();
-        for (const Neighbour& o : neighbours) {
-          const std::size_t j = o.index;
-          if (o.apart_by > 0 && o.apart_by >= pad_best.value) break;
-          if (!(o.top_height > bottom_z)) continue;
-          const double table_gap2 = gap2(pad_bounds, o.table);
-          const double grasp_gap2 = gap2(query.local, o.grasp);
-          const double larger = std::max(table_gap2, grasp_gap2);
-          // A positive table-frame gap is exact (envelopes from the same coordinates), so only
-          // table_gap == 0 can mean an overlap; a grasp-frame gap within the slack may be rounding.
-          const bool may_overlap = !(table_gap2 > 0 || grasp_gap2 > kBoundSlack * kBoundSlack);
-          // A possible overlap is never pruned: it may be deeper than the best so far.
-          if (!may_overlap && pad_best.pruned(larger)) continue;
-          near_objects.push_back({may_overlap ? 0.0 : larger, j});
-        }
-        // Overlaps first: the pad's score is minus its largest penetration over every object it
-        // overlaps (no distance and no envelope gap beats a penetration). With `best` <= 0
-        // already (the other pad overlaps) only a deeper overlap can lower it.
-        bool overlapping = false;
-        for (const Candidate& o : near_objects) {
-          if (o.gap != 0) continue;
-          const detail::PadFootprint footprint{&corners, pad_bounds, frame->c, frame->s, query.corners_local, query.local};
-          const VertexDepth vertices = vertex_depth(query, frame->shapes[o.index], segments[o.index]);
-          std::array<std::int8_t, 4> corner_in_material{-1, -1, -1, -1};  // answers pad_overlaps took
-          if (vertices.deep_inside ||
-              detail::pad_overlaps(geos, footprint, shapes.shapes[o.index], segments[o.index], &corner_in_material)) {
-            best = std::min(best, -penetration_depth(query, corners, segments[o.index], frame->shapes[o.index],
-                                                     std::max(0.0, -best), vertices, corner_in_material));
-            overlapping = true;
-          }
-        }
-        if (overlapping || !(best > 0)) continue;
-        if (near_objects.empty()) {
-          best = pad_best.value;
+        const Eigen::Vector3d& contact = g.contacts[finger].position;
+        const auto same_pad = [&](const ScoredPad& p) { return p.x == contact.x() && p.y == contact.y() && best <= p.before; };
+        const auto& recent = scored[finger];
+        if (const auto hit = std::find_if(recent.begin(), recent.end(), same_pad); hit != recent.end()) {
+          best = std::min(best, hit->after);
           continue;
         }
-        std::sort(near_objects.begin(), near_objects.end(), [](const Candidate& a, const Candidate& b) {
-          return a.gap < b.gap || (a.gap == b.gap && a.index < b.index);
-        });
-        // Apart: the nearest boundary segment. A first exact distance, to the nearest segment of
-        // the nearest chunk of the nearest object, makes `best` small; then every other segment
-        // whose envelope could still beat it is collected and visited nearest envelope first.
-        std::size_t seed_object = memo.object, seed_segment = memo.segment;
-        if (!seeded) {
-          seed_object = near_objects.front().index;
-          const auto& chunk_bounds = frame->shapes[seed_object].chunks;
-          std::size_t nearest_chunk = 0;
-          double nearest = INFINITY;
-          for (std::size_t c = 0; c < chunk_bounds.size(); ++c) {
-            const double d2 = gap2(query.local, chunk_bounds[c]);
-            if (d2 < nearest) nearest = d2, nearest_chunk = c;
-          }
-          const ObjectSegments& object = segments[seed_object];
-          seed_segment = object.first[nearest_chunk];
-          nearest = INFINITY;
-          for (std::size_t k = object.first[nearest_chunk]; k < object.first[nearest_chunk + 1]; ++k) {
-            const double d2 = gap2(query.local, frame->shapes[seed_object].segments[k]);
-            if (d2 < nearest) nearest = d2, seed_segment = k;
-          }
-          visit_segment(query, object, frame->shapes[seed_object].segments[seed_segment], seed_object, seed_segment, pad_best);
-        }
-        near_segments.clear();
-        for (const Candidate& o : near_objects) {
-          if (pad_best.pruned(o.gap)) break;
-          const std::size_t j = o.index;
-          const auto& chunk_bounds = frame->shapes[j].chunks;
-          const auto& segment_bounds = frame->shapes[j].segments;
-          const auto& group_bounds = frame->shapes[j].groups;
-          const ObjectSegments& object = segments[j];
-          for (std::size_t group = 0; group < group_bounds.size(); ++group) {
-            if (pad_best.pruned(gap2(query.local, group_bounds[group]))) continue;
-            const std::size_t c_end = std::min(chunk_bounds.size(), (group + 1) * kGroupChunks);
-            for (std::size_t c = group * kGroupChunks; c < c_end; ++c) {
-              if (pad_best.pruned(gap2(query.local, chunk_bounds[c]))) continue;
-              for (std::size_t k = object.first[c]; k < object.first[c + 1]; ++k) {
-                const double d2 = gap2(query.local, segment_bounds[k]);
-                if (!pad_best.pruned(d2) && !(j == seed_object && k == seed_segment)) near_segments.push_back({d2, j, k});
-              }
-            }
-          }
-        }
-        std::sort(near_segments.begin(), near_segments.end(),
-                  [](const SegmentCandidate& a, const SegmentCandidate& b) { return a.gap < b.gap; });
-        for (const SegmentCandidate& q : near_segments) {
-          if (pad_best.pruned(q.gap)) break;
-          visit_segment(query, segments[q.object], frame->shapes[q.object].segments[q.segment], q.object, q.segment, pad_best);
-        }
-        best = pad_best.value;
-        if (pad_best.object != SIZE_MAX) memo = {row, g.yaw_rad, pad_best.object, pad_best.segment};
+        ScoredPad& record = scored[finger][scored_next[finger]++ % kScoredPads];
+        record = {contact.x(), contact.y(), best, best};
+        score_pad(corners, pad_bounds, finger, g, row, best);
+        record.after = best;
       }
       g.interference_score = best;
     }
   };
+
   // The reference path's GEOS queries share one context and cache: one thread.
   if (reference)
     for (std::size_t r = 0; r + 1 < runs.size(); ++r) score_run(r);
