@@ -178,6 +178,7 @@ ObjectShape shape_of_valid_polygon(const Geos& geos, int id, double top_height, 
     xy.resize(2 * static_cast<std::size_t>(n));
     if (!GEOSCoordSeq_copyToBuffer_r(h, seq, xy.data(), 0, 0)) geos.fail("GEOSCoordSeq_copyToBuffer");
     auto& ring_vertices = shape.rings.emplace_back();
+    ring_vertices.reserve(n);
     for (unsigned int i = 0; i < n; ++i) ring_vertices.emplace_back(xy[2 * i], xy[2 * i + 1]);
     for (unsigned int first = 0; first + 1 < n; first += kChunkSegments) {
       const unsigned int last = std::min(n - 1, first + kChunkSegments);  // shares a vertex with the next chunk
@@ -187,9 +188,9 @@ ObjectShape shape_of_valid_polygon(const Geos& geos, int id, double top_height, 
         const double x = xy[2 * i], y = xy[2 * i + 1];
         chunk.bounds.xmin = std::min(chunk.bounds.xmin, x); chunk.bounds.xmax = std::max(chunk.bounds.xmax, x);
         chunk.bounds.ymin = std::min(chunk.bounds.ymin, y); chunk.bounds.ymax = std::max(chunk.bounds.ymax, y);
-        chunk.vertices.emplace_back(x, y);
       }
-      shape.chunks.push_back(std::move(chunk));
+      chunk.vertices = std::span<const Eigen::Vector2d>(ring_vertices).subspan(first, last - first + 1);
+      shape.chunks.push_back(chunk);
     }
   }
   return shape;

@@ -10,6 +10,7 @@
 #include <cmath>
 #include <map>
 #include <memory>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -90,7 +91,9 @@ struct Bounds {
 /// a pad than the best distance found so far.
 struct BoundaryChunk {
   Bounds bounds;
-  std::vector<Eigen::Vector2d> vertices;  ///< the chunk's coordinates, consecutive ones form its segments
+  /// The chunk's coordinates, consecutive ones form its segments: a view of its ring in the
+  /// shape's `rings` (whose buffers stay put when the shape moves; shapes are not copied).
+  std::span<const Eigen::Vector2d> vertices;
 };
 inline constexpr int kChunkSegments = 6;
 

@@ -144,33 +144,71 @@ namespace {
 
 constexpr Bounds kEmptyBounds{INFINITY, INFINITY, -INFINITY, -INFINITY};
 
-ShapeFrame make_shape_frame(const ObjectShape& shape, const GraspFrame& f) {
-  ShapeFrame out;
+/// Appends `shape`'s envelopes in frame `f` to f's storage; returns where they start there
+/// (the views are set once every shape is in, as the buffers may still grow until then).
+struct ShapeFrameExtent {
+  Bounds all;
+  std::size_t chunks, segments, groups, starts;  ///< offsets into f.bounds (the first three) and f.starts
+  std::size_t n_chunks, n_segments, n_groups;
+};
+
+ShapeFrameExtent append_shape_frame(const ObjectShape& shape, GraspFrame& f) {
+  ShapeFrameExtent out{};
   out.all = kEmptyBounds;
-  out.chunks.reserve(shape.chunks.size());
-  out.segments.reserve(kChunkSegments * shape.chunks.size());
-  out.starts.reserve(kChunkSegments * shape.chunks.size());
+  std::vector<Bounds>& bounds = f.bounds;
+  // Segments first, then the chunks' envelopes (merged from them), then the groups'.
+  out.segments = bounds.size();
+  out.starts = f.starts.size();
   for (const auto& chunk : shape.chunks) {
-    Bounds cb = kEmptyBounds;
     Eigen::Vector2d prev = f.local(chunk.vertices.front());
     for (std::size_t k = 1; k < chunk.vertices.size(); ++k) {
       const Eigen::Vector2d next = f.local(chunk.vertices[k]);
-      const Bounds sb{std::min(prev.x(), next.x()), std::min(prev.y(), next.y()), std::max(prev.x(), next.x()),
-                      std::max(prev.y(), next.y())};
-      out.segments.push_back(sb);
-      out.starts.push_back(prev);
-      cb = merge(cb, sb);
+      bounds.push_back({std::min(prev.x(), next.x()), std::min(prev.y(), next.y()), std::max(prev.x(), next.x()),
+                        std::max(prev.y(), next.y())});
+      f.starts.push_back(prev);
       prev = next;
     }
-    out.chunks.push_back(cb);
+  }
+  out.n_segments = bounds.size() - out.segments;
+  out.chunks = bounds.size();
+  std::size_t k = out.segments;
+  for (const auto& chunk : shape.chunks) {
+    Bounds cb = kEmptyBounds;
+    for (std::size_t e = 1; e < chunk.vertices.size(); ++e) cb = merge(cb, bounds[k++]);
+    bounds.push_back(cb);
     out.all = merge(out.all, cb);
   }
-  for (std::size_t c = 0; c < out.chunks.size(); c += kGroupChunks) {
+  out.n_chunks = shape.chunks.size();
+  out.groups = bounds.size();
+  for (std::size_t c = 0; c < out.n_chunks; c += kGroupChunks) {
     Bounds gb = kEmptyBounds;
-    for (std::size_t e = c; e < std::min(out.chunks.size(), c + kGroupChunks); ++e) gb = merge(gb, out.chunks[e]);
-    out.groups.push_back(gb);
+    for (std::size_t e = c; e < std::min(out.n_chunks, c + kGroupChunks); ++e) gb = merge(gb, bounds[out.chunks + e]);
+    bounds.push_back(gb);
   }
+  out.n_groups = bounds.size() - out.groups;
   return out;
+}
+
+/// Every shape's envelopes in frame `f` (x along the closing direction).
+void fill_frame(GraspFrame& f, const std::vector<ObjectShape>& shapes) {
+  std::size_t n_bounds = 0, n_starts = 0;
+  for (const auto& shape : shapes) {
+    std::size_t n_segments = 0;
+    for (const auto& chunk : shape.chunks) n_segments += chunk.vertices.size() - 1;
+    n_bounds += n_segments + shape.chunks.size() + (shape.chunks.size() + kGroupChunks - 1) / kGroupChunks;
+    n_starts += n_segments;
+  }
+  f.bounds.reserve(n_bounds);
+  f.starts.reserve(n_starts);
+  std::vector<ShapeFrameExtent> extents;
+  extents.reserve(shapes.size());
+  for (const auto& shape : shapes) extents.push_back(append_shape_frame(shape, f));
+  const std::span<const Bounds> bounds(f.bounds);
+  const std::span<const Eigen::Vector2d> starts(f.starts);
+  f.shapes.reserve(shapes.size());
+  for (const ShapeFrameExtent& e : extents)
+    f.shapes.push_back({e.all, bounds.subspan(e.chunks, e.n_chunks), bounds.subspan(e.segments, e.n_segments),
+                        starts.subspan(e.starts, e.n_segments), bounds.subspan(e.groups, e.n_groups)});
 }
 
 GraspFrame rotation(double yaw) {
@@ -359,8 +397,7 @@ void SceneGeometry::build_frames(const std::vector<double>& yaws) {
   std::vector<GraspFrame> built(missing.size());
   for_each_block(missing.size(), [&](std::size_t k) {
     GraspFrame f = rotation(missing[k]);
-    f.shapes.reserve(shapes_.shapes.size());
-    for (const auto& shape : shapes_.shapes) f.shapes.push_back(make_shape_frame(shape, f));
+    fill_frame(f, shapes_.shapes);
     built[k] = std::move(f);
   });
   for (std::size_t k = 0; k < missing.size(); ++k) frames_.emplace(missing[k], std::move(built[k]));

@@ -15,6 +15,7 @@
 #include <map>
 #include <memory>
 #include <optional>
+#include <span>
 
 namespace pilegrasp::grasping::detail {
 
@@ -65,17 +66,28 @@ bool in_material(const ObjectSegments& shape, const Kernel::Point_2& p);
 
 /// One shape's envelopes in a grasp direction's frame (x along the closing direction), where a
 /// pad is exactly its envelope, so envelope gaps are tight lower bounds (rotation keeps distances).
+/// Views of the frame's own storage (GraspFrame keeps every shape's envelopes in two buffers,
+/// so that a frame is a handful of allocations, not four per shape: the frames are built on
+/// the thread pool and freed by the planner's thread, where each free of another thread's
+/// block costs a cache-line transfer).
 struct ShapeFrame {
   Bounds all;
-  std::vector<Bounds> chunks;             ///< [chunk]
-  std::vector<Bounds> segments;           ///< [segment], ObjectSegments order
-  std::vector<Eigen::Vector2d> starts;    ///< [segment]: its first vertex, grasp frame
-  std::vector<Bounds> groups;             ///< [group]: envelope of kGroupChunks consecutive chunks
+  std::span<const Bounds> chunks;           ///< [chunk]
+  std::span<const Bounds> segments;         ///< [segment], ObjectSegments order
+  std::span<const Eigen::Vector2d> starts;  ///< [segment]: its first vertex, grasp frame
+  std::span<const Bounds> groups;           ///< [group]: envelope of kGroupChunks consecutive chunks
 };
 
 struct GraspFrame {
+  GraspFrame() = default;
+  GraspFrame(GraspFrame&&) = default;  // the buffers move with it, so the views stay valid
+  GraspFrame& operator=(GraspFrame&&) = default;
+  GraspFrame(const GraspFrame&) = delete;  // a copy's views would point into the original
+  GraspFrame& operator=(const GraspFrame&) = delete;
   double c = 1, s = 0;
-  std::vector<ShapeFrame> shapes;  ///< scene order (empty entries for absent cores)
+  std::vector<ShapeFrame> shapes;  ///< scene order
+  std::vector<Bounds> bounds;      ///< storage of the shapes' chunks, segments and groups
+  std::vector<Eigen::Vector2d> starts;  ///< storage of the shapes' starts
   [[nodiscard]] Eigen::Vector2d local(const Eigen::Vector2d& p) const {
     return {p.x() * c + p.y() * s, -p.x() * s + p.y() * c};
   }
