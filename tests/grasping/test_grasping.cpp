@@ -10,6 +10,9 @@
 #include <tbb/global_control.h>
 
 #include <algorithm>
+#include <vector>
+#include <limits>
+#include <charconv>
 #include <map>
 #include <tuple>
 #include <cstdint>
@@ -819,6 +822,47 @@ TEST_CASE("a pad overlapping two objects scores minus the larger penetration") {
     }
   }
   CHECK(along_x > 0);
+}
+
+TEST_CASE("reasons write fixed-point numbers exactly as std::to_chars does") {
+  // The filters' reasons format thousands of numbers per plan with detail::write_fixed; its
+  // text must be to_chars's (printf's "%.Nf") for every double, including exact ties (to even),
+  // values a few ulps either side of a rounding midpoint, negatives that round to zero, and
+  // magnitudes where the fast path hands over to to_chars.
+  const auto expected = [](double v, int precision) {
+    char buf[400];
+    return std::string(buf, std::to_chars(buf, buf + sizeof buf, v, std::chars_format::fixed, precision).ptr);
+  };
+  const auto written = [](double v, int precision) {
+    char buf[32];
+    return std::string(buf, g::detail::write_fixed(buf, v, precision));
+  };
+  std::vector<double> values{0.0, -0.0, 0.25, 0.75, 0.125, 2.5, 0.5, 1.5, -0.25, -0.04, -0.05, 0.05, 0.15, 0.35, 1e-300,
+                             -1e-300, 999999999.99995, 1e9, -1e9, 1e20, std::numeric_limits<double>::infinity(),
+                             -std::numeric_limits<double>::infinity(), std::numeric_limits<double>::quiet_NaN()};
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  for (int i = 0; i < 20000; ++i) {
+    const double magnitude = std::pow(10.0, -6 + 15 * unit(rng));
+    values.push_back((i % 2 ? -1 : 1) * magnitude * unit(rng));
+  }
+  // Midpoints k + 0.5 at each precision and their neighbours within a few ulps.
+  for (int precision = 0; precision <= 6; ++precision)
+    for (int k = 0; k < 300; ++k) {
+      double mid = (k * 37 + 0.5) / std::pow(10.0, precision);
+      for (int ulps = 0; ulps < 3; ++ulps) mid = std::nextafter(mid, 0.0);
+      for (int ulps = 0; ulps < 7; ++ulps, mid = std::nextafter(mid, 1e300)) values.push_back(mid);
+    }
+  int compared = 0;
+  for (const double v : values)
+    for (int precision = 0; precision <= 6; ++precision) {
+      INFO(std::hexfloat << v << std::defaultfloat << " with " << precision << " digits");
+      REQUIRE(written(v, precision) == expected(v, precision));
+      ++compared;
+    }
+  CHECK(compared > 100000);
+  CHECK(written(0.25, 1) == "0.2");   // a tie goes to the even digit
+  CHECK(written(-0.04, 1) == "-0.0"); // the sign of a negative value that rounds to zero stays
 }
 
 TEST_CASE("a pad shared by several pairs of one line scores as it does on its own") {

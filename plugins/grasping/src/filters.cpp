@@ -19,12 +19,10 @@ namespace pilegrasp::grasping {
 
 namespace {
 
-// Fixed-point text as printf's "%.Nf" gives it (both round the exact binary value correctly),
-// without printf's cost: thousands of rejected hypotheses get a reason in every plan.
+// Fixed-point text as printf's "%.Nf" gives it (detail::write_fixed).
 std::string fixed(double v, int precision) {
-  char buf[64];
-  const auto end = std::to_chars(buf, buf + sizeof buf, v, std::chars_format::fixed, precision).ptr;
-  return {buf, end};
+  char buf[32];
+  return {buf, detail::write_fixed(buf, v, precision)};
 }
 
 std::string metres(double v) { return fixed(v, 4); }
@@ -42,12 +40,52 @@ double checked_own_tolerance(const FingerCollisionOptions& options) {
 
 // The depth itself is the interference ranker's business (it scores these too); computing it
 // here would double the cost of every collision.
+// (One allocation: a thousand pads per plan land on something.)
 std::string collision_reason(int finger, bool own_object, int object_id) {
-  return "finger_collision: finger " + std::to_string(finger + 1) + " overlaps " +
-         (own_object ? std::string("its own object ") : std::string("object ")) + std::to_string(object_id);
+  constexpr std::string_view head = "finger_collision: finger ", own = " overlaps its own object ", other = " overlaps object ";
+  std::array<char, 96> buf;
+  char* end = std::copy(head.begin(), head.end(), buf.data());
+  end = std::to_chars(end, end + 12, finger + 1).ptr;
+  const std::string_view middle = own_object ? own : other;
+  end = std::copy(middle.begin(), middle.end(), end);
+  end = std::to_chars(end, end + 12, object_id).ptr;
+  return std::string(buf.data(), end);
 }
 
 }  // namespace
+
+char* detail::write_fixed(char* out, double v, int precision) {
+  constexpr std::array<double, 7> kScale{1, 10, 100, 1e3, 1e4, 1e5, 1e6};
+  const double magnitude = std::abs(v);
+  if (precision < 0 || precision > 6 || !(magnitude < 1e9))
+    return std::to_chars(out, out + 31, v, std::chars_format::fixed, precision).ptr;
+  if (std::signbit(v)) *out++ = '-';
+  // n: the integer nearest to magnitude * scale, exactly. llround's candidate may be one off (the
+  // product is rounded); fma(magnitude, scale, -(n +- 0.5)) has the sign of the exact difference
+  // (one rounding keeps a sign; n +- 0.5 < 2^53 is exact), so it moves n to the right one, and
+  // is 0 only at an exact tie, which goes to the even neighbour.
+  const double scale = kScale[static_cast<std::size_t>(precision)];
+  long long n = std::llround(magnitude * scale);
+  for (int step = 0; step < 2; ++step) {
+    const double below = std::fma(magnitude, scale, -(static_cast<double>(n) - 0.5));
+    const double above = std::fma(magnitude, scale, -(static_cast<double>(n) + 0.5));
+    if (below < 0 || (below == 0 && n % 2 != 0)) --n;
+    else if (above > 0 || (above == 0 && n % 2 != 0)) ++n;
+    else break;
+  }
+  const auto unit = static_cast<long long>(scale);
+  out = std::to_chars(out, out + 16, n / unit).ptr;
+  if (precision > 0) {
+    *out++ = '.';
+    long long fraction = n % unit;
+    for (int d = precision - 1; d >= 0; --d) {
+      out[d] = static_cast<char>('0' + fraction % 10);
+      fraction /= 10;
+    }
+    out += precision;
+  }
+  return out;
+}
 
 double opening_width(const GraspHypothesis& grasp, const GripperDescription& gripper) {
   return grasp.width_m + 2 * gripper.approach_clearance;
@@ -58,25 +96,18 @@ bool within_stroke(const GraspHypothesis& grasp, const GripperDescription& gripp
 }
 
 int apply_stroke_filter(const GripperDescription& gripper, std::vector<GraspHypothesis>& hypotheses) {
-  int rejected = 0;
-  for (auto& g : hypotheses) {
-    if (g.rejected()) continue;
-    if (g.width_m > gripper.max_stroke) {
-      g.rejected_reason = "stroke: width " + metres(g.width_m) + " m exceeds max_stroke " + metres(gripper.max_stroke) + " m";
-      ++rejected;
-    } else if (opening_width(g, gripper) > gripper.max_stroke) {
-      // The pads would stop short of their placement and land on the object's own rim
-      // (measured: the tape roll grasped across its outer diameter).
-      g.rejected_reason = "stroke: width " + metres(g.width_m) + " m plus approach_clearance " +
-                          metres(gripper.approach_clearance) + " m each side exceeds max_stroke " +
-                          metres(gripper.max_stroke) + " m";
-      ++rejected;
-    } else if (g.width_m < gripper.min_stroke) {
-      g.rejected_reason = "stroke: width " + metres(g.width_m) + " m is below min_stroke " + metres(gripper.min_stroke) + " m";
-      ++rejected;
-    }
-  }
-  return rejected;
+  const std::string max_text = metres(gripper.max_stroke) + " m";
+  return detail::reject_in_runs(hypotheses, [&](const GraspHypothesis& g, std::size_t) -> std::string {
+    if (g.width_m > gripper.max_stroke) return "stroke: width " + metres(g.width_m) + " m exceeds max_stroke " + max_text;
+    // The pads would stop short of their placement and land on the object's own rim
+    // (measured: the tape roll grasped across its outer diameter).
+    if (opening_width(g, gripper) > gripper.max_stroke)
+      return "stroke: width " + metres(g.width_m) + " m plus approach_clearance " + metres(gripper.approach_clearance) +
+             " m each side exceeds max_stroke " + max_text;
+    if (g.width_m < gripper.min_stroke)
+      return "stroke: width " + metres(g.width_m) + " m is below min_stroke " + metres(gripper.min_stroke) + " m";
+    return {};
+  });
 }
 
 detail::PadCorners detail::pad_corners(const GraspHypothesis& grasp, const GripperDescription& gripper) {
@@ -245,8 +276,7 @@ int apply_friction_cone_filter(const Scene& scene, std::vector<GraspHypothesis>&
     char* end = std::copy(head.begin(), head.end(), buf.data());
     *end++ = static_cast<char>('1' + contact);
     end = std::copy(middle.begin(), middle.end(), end);
-    end = std::to_chars(end, buf.data() + 64 + head.size() + middle.size(), angle * 180.0 / std::numbers::pi,
-                        std::chars_format::fixed, 1).ptr;
+    end = detail::write_fixed(end, angle * 180.0 / std::numbers::pi, 1);  // <= 32 characters
     const std::size_t limit_length = std::min(limit_text.size(), static_cast<std::size_t>(buf.data() + buf.size() - end));
     end = std::copy_n(limit_text.data(), limit_length, end);
     return std::string(buf.data(), end);

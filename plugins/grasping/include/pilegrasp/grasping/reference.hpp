@@ -25,6 +25,13 @@ int apply_finger_collision_filter_reference(const Scene& scene, std::vector<Gras
 /// alone (`grid` false). The two must agree everywhere: for the grid's tests.
 std::vector<bool> in_material(const DetectedObject& object, const std::vector<Eigen::Vector2d>& points, bool grid);
 
+/// Writes `v` with `precision` (0..6) digits after the point, exactly as std::to_chars (and
+/// printf's "%.Nf") does: the exact binary value rounded to nearest, ties to even, a minus sign
+/// on every negative value (also when it rounds to zero). Needs `out` to hold 32 characters;
+/// returns the end. |v| >= 1e9, NaN and infinities are handed to std::to_chars. For the filters'
+/// reasons, thousands per plan: integer arithmetic, no formatting library.
+char* write_fixed(char* out, double v, int precision);
+
 /// Frees this thread's cached frame geometry. The interference ranker calls it when done: it
 /// runs last in a plan, so every plan builds its frame's geometry afresh (a new frame usually
 /// differs anyway, and a benchmark that plans one frame repeatedly times what a first plan
