@@ -159,9 +159,16 @@ int apply_finger_collision_filter(const Scene& scene, std::vector<GraspHypothesi
       if (i == j ? options.include_own_object : shapes.gap[i][j] <= reach) candidates[i].push_back(j);
   // Rows first, in order (an unknown object id is reported for the first hypothesis that has
   // it); then runs of one object and direction in parallel, each writing only its hypotheses.
+  // (A hypothesis usually has the previous one's object: its row is tried first.)
   std::vector<std::size_t> rows(hypotheses.size(), SIZE_MAX);
-  for (std::size_t h = 0; h < hypotheses.size(); ++h)
-    if (!hypotheses[h].rejected()) rows[h] = shapes.row(hypotheses[h].object_id, "finger_collision", hypotheses[h].index_in_object);
+  std::size_t last_row = SIZE_MAX;
+  for (std::size_t h = 0; h < hypotheses.size(); ++h) {
+    const GraspHypothesis& g = hypotheses[h];
+    if (g.rejected()) continue;
+    if (last_row >= shapes.shapes.size() || shapes.shapes[last_row].id != g.object_id)
+      last_row = shapes.row(g.object_id, "finger_collision", g.index_in_object);
+    rows[h] = last_row;
+  }
   return detail::reject_in_runs(hypotheses, [&](const GraspHypothesis& g, std::size_t h) -> std::string {
     const std::size_t row = rows[h];
     if (candidates[row].empty()) return {};

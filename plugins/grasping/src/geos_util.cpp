@@ -222,10 +222,10 @@ SceneShapes make_scene_shapes(const Geos& geos, const Scene& scene) {
   return s;
 }
 
-std::size_t SceneShapes::row(int object_id, const std::string& who, int hypothesis_index) const {
+std::size_t SceneShapes::row(int object_id, std::string_view who, int hypothesis_index) const {
   for (std::size_t i = 0; i < shapes.size(); ++i)
     if (shapes[i].id == object_id) return i;
-  throw InputError(who + ": hypothesis " + std::to_string(hypothesis_index) + " names object " +
+  throw InputError(std::string(who) + ": hypothesis " + std::to_string(hypothesis_index) + " names object " +
                    std::to_string(object_id) + ", which is not in the scene");
 }
 

@@ -12,6 +12,7 @@
 #include <memory>
 #include <span>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace pilegrasp::grasping::detail {
@@ -119,7 +120,7 @@ struct SceneShapes {
   std::vector<ObjectShape> shapes;              ///< scene order
   std::vector<std::vector<double>> gap;         ///< (i, j) bounding-box gap, <= polygon distance
   /// Row of an object id; throws InputError naming `who` when absent.
-  [[nodiscard]] std::size_t row(int object_id, const std::string& who, int hypothesis_index) const;
+  [[nodiscard]] std::size_t row(int object_id, std::string_view who, int hypothesis_index) const;
 };
 SceneShapes make_scene_shapes(const Geos& geos, const Scene& scene);
 /// Throws InputError when object i shares its id with an object before it.
