@@ -861,6 +861,8 @@ TEST_CASE("reasons write fixed-point numbers exactly as std::to_chars does") {
       ++compared;
     }
   CHECK(compared > 100000);
+  CHECK(written(1e300, 4) == "1e+300");  // beyond 31 characters of fixed-point text: the shortest form
+  CHECK(written(-1e30, 1) == "-1e+30");
   CHECK(written(0.25, 1) == "0.2");   // a tie goes to the even digit
   CHECK(written(-0.04, 1) == "-0.0"); // the sign of a negative value that rounds to zero stays
 }

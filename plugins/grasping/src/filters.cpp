@@ -11,6 +11,7 @@
 #include <array>
 #include <cmath>
 #include <charconv>
+#include <system_error>
 #include <numbers>
 #include <string>
 #include <string_view>
@@ -57,8 +58,11 @@ std::string collision_reason(int finger, bool own_object, int object_id) {
 char* detail::write_fixed(char* out, double v, int precision) {
   constexpr std::array<double, 7> kScale{1, 10, 100, 1e3, 1e4, 1e5, 1e6};
   const double magnitude = std::abs(v);
-  if (precision < 0 || precision > 6 || !(magnitude < 1e9))
-    return std::to_chars(out, out + 31, v, std::chars_format::fixed, precision).ptr;
+  if (precision < 0 || precision > 6 || !(magnitude < 1e9)) {
+    const std::to_chars_result fixed_text = std::to_chars(out, out + 31, v, std::chars_format::fixed, precision);
+    if (fixed_text.ec == std::errc()) return fixed_text.ptr;
+    return std::to_chars(out, out + 31, v).ptr;  // too long for fixed-point text (|v| >~ 1e24): shortest form
+  }
   if (std::signbit(v)) *out++ = '-';
   // n: the integer nearest to magnitude * scale, exactly. llround's candidate may be one off (the
   // product is rounded); fma(magnitude, scale, -(n +- 0.5)) has the sign of the exact difference

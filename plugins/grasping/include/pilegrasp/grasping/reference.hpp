@@ -28,7 +28,8 @@ std::vector<bool> in_material(const DetectedObject& object, const std::vector<Ei
 /// Writes `v` with `precision` (0..6) digits after the point, exactly as std::to_chars (and
 /// printf's "%.Nf") does: the exact binary value rounded to nearest, ties to even, a minus sign
 /// on every negative value (also when it rounds to zero). Needs `out` to hold 32 characters;
-/// returns the end. |v| >= 1e9, NaN and infinities are handed to std::to_chars. For the filters'
+/// returns the end. |v| >= 1e9, NaN and infinities are handed to std::to_chars (and a value too
+/// large for 31 characters of fixed-point text gets its shortest form instead). For the filters'
 /// reasons, thousands per plan: integer arithmetic, no formatting library.
 char* write_fixed(char* out, double v, int precision);
 
