@@ -152,6 +152,8 @@ IndexResult RobustnessIndex::evaluate_above(const GraspWrenchInput& grasp, doubl
   return do_evaluate_above(grasp, floor);
 }
 
+void RobustnessIndex::begin_search() { do_begin_search(); }
+
 double RobustnessIndex::score_upper_bound(const GraspWrenchInput& grasp) {
   const std::string problem = check_wrench_input(grasp);
   if (!problem.empty()) throw InputError(instance_name() + ": " + problem);

@@ -39,6 +39,7 @@ ObjectChoice choose_in_object(const std::vector<GraspHypothesis>& hypotheses, co
                               RobustnessIndex& index, const PlannerOptions& options, const Eigen::Vector2d& centroid,
                               std::map<std::size_t, IndexResult>& results) {
   ObjectChoice out;
+  index.begin_search();  // this search's results depend on its candidates only
   std::vector<std::size_t> order = candidates;
   std::vector<double> bound(order.size(), std::numeric_limits<double>::infinity());
   if (options.use_bounds) {

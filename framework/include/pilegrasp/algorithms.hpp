@@ -114,6 +114,13 @@ class RobustnessIndex : public PluginBase {
   IndexResult evaluate_above(const GraspWrenchInput& grasp, double floor);
   /// Cheap upper bound on evaluate(grasp).score; +inf when the index has none.
   double score_upper_bound(const GraspWrenchInput& grasp);
+  /// Starts a search over one set of candidates (the planner calls it before it bounds and
+  /// scores one object's grasps). An index that carries state from call to call to speed its
+  /// bounds and early exits up (recent binding facets, a cache) drops it here: which candidates
+  /// a search evaluates exactly, and what it reports for them, then depend on that search's
+  /// candidates only, never on what the process evaluated before (a frame planned again, or
+  /// replayed with `pilegrasp plan`, gives the same plan.json).
+  void begin_search();
   /// Index-specific identity, for reports.
   [[nodiscard]] virtual std::string unit() const = 0;
   [[nodiscard]] virtual Better better() const = 0;
@@ -123,6 +130,8 @@ class RobustnessIndex : public PluginBase {
   virtual double do_score_upper_bound(const GraspWrenchInput& grasp) {
     return std::numeric_limits<double>::infinity();
   }
+  /// Drop any state kept between calls (see begin_search); stateless indices keep the default.
+  virtual void do_begin_search() {}
 };
 
 /// Shared input check used by RobustnessIndex::evaluate; returns "" or "field: problem".

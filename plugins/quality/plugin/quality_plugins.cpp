@@ -82,6 +82,7 @@ class RecentNormals {
     if (normals_.size() > 8) normals_.pop_back();
   }
   [[nodiscard]] std::vector<quality::Vec6> list() const { return {normals_.begin(), normals_.end()}; }
+  void clear() { normals_.clear(); }
  private:
   std::deque<quality::Vec6> normals_;
 };
@@ -124,6 +125,9 @@ class EquilibriumRobustness final : public RobustnessIndex {
     for (auto& n : dirs) n = quality::direction_from_box_frame(g, n);
     return quality::robustness_upper_bound(g, dirs);
   }
+  // The normals warm-start one search (one object's grasps, whose binding facets are alike);
+  // kept across searches they would make its bounds and early exits depend on history.
+  void do_begin_search() override { recent_.clear(); }
  private:
   IndexResult to_result(const quality::GraspGeometry& g, const quality::RobustnessResult& r) {
     if (r.case_name == "inside") recent_.add(quality::direction_in_box_frame(g, r.binding_normal));
