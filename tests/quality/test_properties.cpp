@@ -141,6 +141,48 @@ TEST_CASE("upper bounds are valid and binding facets tighten them", "[quality][b
   }
 }
 
+TEST_CASE("early exit proves s < floor only where it holds, and is exact otherwise", "[quality][bounds]") {
+  // equilibrium_robustness_warm with a floor (the planner's tie window): a proof of s < floor
+  // comes from a short descent over directions or from the full search; either way the value it
+  // returns is f(n) for some unit n, an upper bound on s. Floors just above s are the sharp
+  // case: a wrong support (an f below s) would "prove" a candidate below that ties the best.
+  std::mt19937_64 rng(29);
+  std::normal_distribution<double> noise(0.0, 1.0);
+  int proven = 0, exact = 0;
+  for (int trial = 0; trial < 40; ++trial) {
+    const auto kind = static_cast<random_grasps::Kind>(trial % 3);
+    golden::Case c = random_grasps::make_case(rng, kind);
+    const GraspGeometry g = build_geometry(c.grasp, c.model, c.box);
+    const RobustnessResult r = equilibrium_robustness(g, Method::Fast);
+    // Warm starts as a neighbouring grasp gives them: the binding normal turned by ~0.3 rad,
+    // or a random direction when there is none.
+    Vec6 warm;
+    for (int k = 0; k < 6; ++k) warm[k] = noise(rng);
+    warm.normalize();
+    if (r.binding_normal.norm() > 0) warm = (r.binding_normal.normalized() + 0.3 * warm).normalized();
+    const double unit = std::max(1.0, std::abs(r.s));
+    for (const double offset : {-0.5, -1e-6, 1e-6, 0.02, 0.2, 2.0}) {
+      const double floor = r.s + offset * unit;
+      const RobustnessResult w = equilibrium_robustness_warm(g, {warm}, floor);
+      INFO("trial " << trial << ", s " << r.s << ", floor " << floor << ", returned " << w.s);
+      if (w.proven_below) {
+        ++proven;
+        CHECK(r.s < floor);
+        CHECK(w.s < floor);
+        CHECK(w.s >= r.s - 1e-9 * unit);
+      } else {
+        ++exact;
+        CHECK(w.s == Approx(r.s).margin(1e-9 * unit));
+        CHECK(w.case_name == r.case_name);
+      }
+      if (offset < 0) CHECK_FALSE(w.proven_below);
+    }
+  }
+  // Both outcomes occur, so both branches were checked.
+  CHECK(proven > 40);
+  CHECK(exact > 40);
+}
+
 TEST_CASE("scaling factor: hull formula equals the LP; sign(s) = sign(k - 1)", "[quality][lp]") {
   std::mt19937_64 rng(17);
   for (int trial = 0; trial < 8; ++trial) {

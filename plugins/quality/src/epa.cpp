@@ -474,6 +474,61 @@ EpaResult epa_contact_set(const GraspGeometry& g, const std::vector<Vec6>& seeds
   return run(oracle, box, seeds, 2.0 * g.fbar * point_scale(g), stop_below, 64, inner);
 }
 
+EpaResult descend_contact_set(const GraspGeometry& g, const std::vector<Vec6>& starts, double stop_below, int max_steps) {
+  EpaResult out;
+  if (g.fingers != 2 || !(g.fbar > 0)) return out;
+  const ContactSetOracle support(g);
+  Vec6 p;
+  int id = 0;
+  // f(n) = h_C'(n) - h_E(n) at unit n, and its gradient p - e (the two support points) where
+  // both are unique.
+  const auto f_and_slope = [&](const Vec6& n, Vec6& slope) {
+    const double h = support(n, p, id);
+    Vec6 e = g.box_center;
+    const Vec6 along = g.box_axes.transpose() * n;
+    for (int k = 0; k < 6; ++k) e += (along[k] >= 0 ? g.box_half[k] : -g.box_half[k]) * g.box_axes.col(k);
+    slope = p - e;
+    return h - n.dot(e);
+  };
+  Vec6 n = Vec6::Zero(), slope = Vec6::Zero(), best_slope = Vec6::Zero();
+  double f = kInf;
+  for (const Vec6& s : starts) {
+    const double len = s.norm();
+    if (!(len > 0)) continue;
+    const Vec6 u = s / len;
+    const double fu = f_and_slope(u, slope);
+    if (fu < f) f = fu, n = u, best_slope = slope;
+  }
+  if (std::isfinite(f)) {
+    double step = 0.2;  // radians along the sphere
+    const auto tangent_at = [&](const Vec6& v) { return Vec6(v - v.dot(n) * n); };
+    Vec6 direction = tangent_at(best_slope);
+    for (int k = 0; k < max_steps && step > 1e-4 && !(f < stop_below); ++k) {
+      const double len = direction.norm();
+      if (!(len > 0)) break;
+      const Vec6 trial = (n - step * direction / len).normalized();
+      const double ft = f_and_slope(trial, slope);
+      ++out.points;
+      if (ft < f) {
+        f = ft, n = trial, best_slope = slope;
+        direction = tangent_at(best_slope);
+        step *= 1.5;
+      } else {
+        // A kink between n and the trial: go on along the shortest combination of the two
+        // gradients (a two-element bundle), which descends on both sides of it.
+        const Vec6 diff = direction - tangent_at(slope);
+        const double d2 = diff.squaredNorm();
+        direction -= (d2 > 0 ? std::clamp(direction.dot(diff) / d2, 0.0, 1.0) : 0.0) * diff;
+        step *= 0.5;
+      }
+    }
+  }
+  out.value = f;
+  out.normal = n;
+  if (f < stop_below) out.status = EpaResult::Below;
+  return out;
+}
+
 EpaResult epa_union(const GraspGeometry& g) {
   if (g.fingers != 2) return {};
   const UnionOracle oracle(g);

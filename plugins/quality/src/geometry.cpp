@@ -215,6 +215,30 @@ GraspGeometry build_geometry(const GraspWrenchInput& grasp, const ContactModel& 
   return g;
 }
 
+std::vector<Vec6> detail::finger_facet_probes(const GraspGeometry& g) {
+  std::vector<Vec6> probes;
+  probes.reserve(13 * g.contact_map.size());
+  for (const Mat6& T : g.contact_map) {
+    const Mat6 inv_t = T.inverse().transpose();
+    if (!inv_t.allFinite()) continue;
+    probes.push_back(inv_t.col(0));  // cap lambda <= fbar
+    for (int st = -1; st <= 1; st += 2)
+      for (int sb = -1; sb <= 1; sb += 2) {
+        Vec6 a = Vec6::Zero();
+        a << -1, st, sb, 0, 0, 0;
+        probes.push_back(inv_t * a);
+      }
+    for (int su = -1; su <= 1; su += 2)
+      for (int st = -1; st <= 1; st += 2)
+        for (int sb = -1; sb <= 1; sb += 2) {
+          Vec6 a = Vec6::Zero();
+          a << -1, 0, 0, su, st, sb;
+          probes.push_back(inv_t * a);
+        }
+  }
+  return probes;
+}
+
 double robustness_upper_bound(const GraspGeometry& g, const std::vector<Vec6>& directions) {
   double best = kInf;
   auto consider = [&](const Vec6& n) {
@@ -225,24 +249,7 @@ double robustness_upper_bound(const GraspGeometry& g, const std::vector<Vec6>& d
   };
   for (const Vec6& n : directions) consider(n);
   // The finger facets' normals through the apex and at the cap are cheap, always-valid probes.
-  for (const Mat6& T : g.contact_map) {
-    const Mat6 inv_t = T.inverse().transpose();
-    if (!inv_t.allFinite()) continue;
-    consider(inv_t.col(0));  // cap lambda <= fbar
-    for (int st = -1; st <= 1; st += 2)
-      for (int sb = -1; sb <= 1; sb += 2) {
-        Vec6 a = Vec6::Zero();
-        a << -1, st, sb, 0, 0, 0;
-        consider(inv_t * a);
-      }
-    for (int su = -1; su <= 1; su += 2)
-      for (int st = -1; st <= 1; st += 2)
-        for (int sb = -1; sb <= 1; sb += 2) {
-          Vec6 a = Vec6::Zero();
-          a << -1, 0, 0, su, st, sb;
-          consider(inv_t * a);
-        }
-  }
+  for (const Vec6& n : detail::finger_facet_probes(g)) consider(n);
   return best;
 }
 

@@ -119,18 +119,33 @@ double farthest_outside_distance(const GraspGeometry& g, const HalfSpaces& h, Me
 }
 }  // namespace
 
+namespace {
+/// An early exit's result: `s` is the upper bound below the floor, at the direction that gave it.
+RobustnessResult proven_below(const detail::EpaResult& search) {
+  RobustnessResult r;
+  r.s = search.value;
+  r.proven_below = true;
+  r.binding_normal = search.normal;
+  return r;
+}
+}  // namespace
+
 RobustnessResult equilibrium_robustness_warm(const GraspGeometry& g, const std::vector<Vec6>& warm_normals,
                                              double stop_below) {
   if (fast_applicable(g)) {
+    // Early exit: a short descent from the warm normals and the finger facets' probes proves most
+    // s < stop_below (candidates that cannot tie the best) without the full search (measured on the
+    // rendered 11-object pile: about half of the early exits, robustness stage 2.3 -> 1.7 ms).
+    if (stop_below > -kInf && !warm_normals.empty()) {
+      std::vector<Vec6> starts = warm_normals;
+      const std::vector<Vec6> probes = detail::finger_facet_probes(g);
+      starts.insert(starts.end(), probes.begin(), probes.end());
+      const detail::EpaResult d = detail::descend_contact_set(g, starts, stop_below, 60);
+      if (d.status == detail::EpaResult::Below) return proven_below(d);
+    }
     HalfSpaces inner;
     const detail::EpaResult e = detail::epa_contact_set(g, warm_normals, stop_below, &inner);
-    if (e.status == detail::EpaResult::Below) {
-      RobustnessResult r;
-      r.s = e.value;
-      r.proven_below = true;
-      r.binding_normal = e.normal;
-      return r;
-    }
+    if (e.status == detail::EpaResult::Below) return proven_below(e);
     if (e.status == detail::EpaResult::Converged && e.value > kEpaInsideMargin) {
       RobustnessResult r;
       r.s = e.value;

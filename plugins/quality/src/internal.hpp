@@ -37,6 +37,17 @@ struct EpaResult {
 /// (conv of support points of C', so Q is a subset of C').
 EpaResult epa_contact_set(const GraspGeometry& g, const std::vector<Vec6>& seeds, double stop_below,
                           HalfSpaces* inner = nullptr);
+/// Normals of each finger's cone facets through the apex and of its cap (lambda <= fbar), in
+/// w coordinates: cheap, always-valid probe directions for upper bounds on s.
+std::vector<Vec6> finger_facet_probes(const GraspGeometry& g);
+
+/// Local descent of f(n) = h_C'(n) - h_E(n) over unit n, from the best of `starts`: steps along
+/// the sphere against f's gradient (the difference of the two support points), longer after a
+/// decrease, halved after a rise. Every f(n) is >= s (s = min over unit n of f), so Below (some
+/// f(n) < stop_below) proves s < stop_below, in a few dozen support queries where the search for
+/// s needs hundreds; f is a difference of convex functions, so a descent may also end in a local
+/// minimum above stop_below: Failed, with the smallest f found. `points`: steps taken.
+EpaResult descend_contact_set(const GraspGeometry& g, const std::vector<Vec6>& starts, double stop_below, int max_steps);
 /// P = conv(W_1 U W_2), E = {0} (eps_L1).
 EpaResult epa_union(const GraspGeometry& g);
 
