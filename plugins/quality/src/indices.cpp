@@ -133,7 +133,7 @@ RobustnessResult proven_below(const detail::EpaResult& search) {
 RobustnessResult equilibrium_robustness_warm(const GraspGeometry& g, const std::vector<Vec6>& warm_normals,
                                              double stop_below) {
   if (fast_applicable(g)) {
-    // Early exit: a short descent from the warm normals and the finger facets' probes proves most
+    // Early exit: a short descent from the warm normals and the finger facets' probes proves many
     // s < stop_below (candidates that cannot tie the best) without the full search (measured on the
     // rendered 11-object pile: about half of the early exits, robustness stage 2.3 -> 1.7 ms).
     if (stop_below > -kInf && !warm_normals.empty()) {
