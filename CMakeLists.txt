@@ -1,6 +1,6 @@
 cmake_minimum_required(VERSION 3.25)
 # C is enabled because PCL's VTK config needs MPI::MPI_C (see docs/architecture.md, build notes).
-project(pilegrasp VERSION 0.1.0 LANGUAGES C CXX)
+project(pilegrasp VERSION 0.2.0 LANGUAGES C CXX)
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)

@@ -7,7 +7,7 @@ set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_VISIBILITY_PRESET hidden)
 
-find_package(pilegrasp 0.1 REQUIRED)
+find_package(pilegrasp 0.2 REQUIRED)
 
 # pilegrasp_add_plugin comes with the package: a MODULE library, no "lib" prefix, the
 # project's one set of compile flags. Output goes to this build folder.
