@@ -37,18 +37,13 @@ struct Pair {
   double width = 0.0;
 };
 
-/// One pattern line of the current direction: its offset and the segment handed to GEOS.
-struct Line {
-  double s = 0.0;
-  Eigen::Vector2d a0, a1;
-};
 
 struct Buffers {
   std::vector<Eigen::Vector2d> vertices;  ///< every ring's vertices, outer first, then the holes
   std::vector<Edge> edges;
   std::vector<double> across_of;          ///< each vertex's offset across the current lines
   std::vector<long> line_at_or_after;     ///< each vertex's first line index k with s0 + k spacing >= its offset
-  std::vector<Line> lines;
+  std::vector<double> line_offsets;        ///< the current direction's lines: offset across them
   std::vector<std::vector<Hit>> line_hits;  ///< the current direction's hits, one vector per line
   std::vector<Hit> hits;                  ///< every direction's hits, sorted along each line
   std::vector<Pair> pairs;                ///< hypotheses in output order
@@ -133,7 +128,7 @@ std::vector<GraspHypothesis> sample_parallel_lines(const DetectedObject& object,
   std::vector<Edge>& edges = buffers.edges;
   std::vector<double>& across_of = buffers.across_of;
   std::vector<long>& line_at_or_after = buffers.line_at_or_after;
-  std::vector<Line>& lines = buffers.lines;
+  std::vector<double>& line_offsets = buffers.line_offsets;
   std::vector<std::vector<Hit>>& line_hits = buffers.line_hits;
   std::vector<Hit>& hits = buffers.hits;
   std::vector<Pair>& pairs = buffers.pairs;
@@ -162,7 +157,6 @@ std::vector<GraspHypothesis> sample_parallel_lines(const DetectedObject& object,
 
   const double step = options.angle_step_deg * std::numbers::pi / 180.0;
   const int n_angles = static_cast<int>(std::ceil(std::numbers::pi / step - 1e-9));
-  const double reach = 0.01 + options.line_spacing;  // line segment extends beyond the contour
   across_of.resize(vertices.size());
   line_at_or_after.resize(vertices.size());
   for (int a = 0; a < n_angles; ++a) {
@@ -170,24 +164,20 @@ std::vector<GraspHypothesis> sample_parallel_lines(const DetectedObject& object,
     const Eigen::Vector2d d(std::cos(theta), std::sin(theta));    // line (closing) direction
     const Eigen::Vector2d across(-d.y(), d.x());                  // offset direction of the lines
     const double s0 = centroid.dot(across);                        // one line through the centroid
-    double s_min = INFINITY, s_max = -INFINITY, t_min = INFINITY, t_max = -INFINITY;
+    double s_min = INFINITY, s_max = -INFINITY;
     for (std::size_t i = 0; i < vertices.size(); ++i) {
-      const Eigen::Vector2d& p = vertices[i];
-      across_of[i] = p.dot(across);
+      across_of[i] = vertices[i].dot(across);
       line_at_or_after[i] = ceil_to_long((across_of[i] - s0) / options.line_spacing);
       s_min = std::min(s_min, across_of[i]); s_max = std::max(s_max, across_of[i]);
-      t_min = std::min(t_min, p.dot(d)); t_max = std::max(t_max, p.dot(d));
     }
     const long k_lo = static_cast<long>(std::floor((s_min - s0) / options.line_spacing));
     const long k_hi = static_cast<long>(std::ceil((s_max - s0) / options.line_spacing));
     const std::size_t n_lines = static_cast<std::size_t>(k_hi - k_lo + 1);
     if (line_hits.size() < n_lines) line_hits.resize(n_lines);
     for (std::size_t l = 0; l < n_lines; ++l) line_hits[l].clear();
-    lines.resize(n_lines);
-    for (std::size_t l = 0; l < n_lines; ++l) {
-      const double s = s0 + static_cast<double>(k_lo + static_cast<long>(l)) * options.line_spacing;
-      lines[l] = Line{s, s * across + (t_min - reach) * d, s * across + (t_max + reach) * d};
-    }
+    line_offsets.resize(n_lines);
+    for (std::size_t l = 0; l < n_lines; ++l)
+      line_offsets[l] = s0 + static_cast<double>(k_lo + static_cast<long>(l)) * options.line_spacing;
 
     for (std::uint32_t e = 0; e < edges.size(); ++e) {
       const Edge& edge = edges[e];
@@ -201,16 +191,15 @@ std::vector<GraspHypothesis> sample_parallel_lines(const DetectedObject& object,
       const long k_last = line_at_or_after[sp < sq ? edge.to : edge.from] - 1;
       const Eigen::Vector2d& p = vertices[edge.from];
       const Eigen::Vector2d& q = vertices[edge.to];
+      const double along = edge.outward.dot(d);
       for (long k = std::max(k_first, k_lo); k <= std::min(k_last, k_hi); ++k) {
-        const Line& line = lines[static_cast<std::size_t>(k - k_lo)];
-        if (line.s < lo || line.s >= hi) continue;
-        double x = 0, y = 0;
-        const int found = GEOSSegmentIntersection_r(geos.handle(), line.a0.x(), line.a0.y(), line.a1.x(), line.a1.y(),
-                                                    p.x(), p.y(), q.x(), q.y(), &x, &y);
-        if (found == 0) geos.fail("GEOSSegmentIntersection");
-        if (found != 1) continue;  // numerically just missed at an end of the edge
-        const Eigen::Vector2d c(x, y);
-        const double along = edge.outward.dot(d);
+        const double line = line_offsets[static_cast<std::size_t>(k - k_lo)];
+        if (line < lo || line >= hi) continue;
+        // The crossing is where the edge's offset reaches the line's: a fraction in [0, 1] of
+        // the way from p to q (line lies in [lo, hi), so the fraction's rounding cannot leave
+        // the edge). A general segment intersection (GEOS's, with its robust orientation tests)
+        // cost about a tenth of the whole grasp-stage time for this one interpolation.
+        const Eigen::Vector2d c = p + ((line - sp) / (sq - sp)) * (q - p);
         line_hits[static_cast<std::size_t>(k - k_lo)].push_back(Hit{c.dot(d), c, e, along < 0, along > 0});
       }
     }
