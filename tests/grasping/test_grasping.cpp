@@ -343,6 +343,55 @@ TEST_CASE("fingers that would descend outside the camera's view are rejected wit
   CHECK(filtered(at_edge, nullptr).second == 0);
 }
 
+TEST_CASE("the field-of-view filter's per-object shortcut gives the pad-by-pad answer") {
+  // The filter clears every grasp of an object at once when the object's envelope, grown by the
+  // pads' reach, is seen whole; the others take the pad test. Oracle: each pad's eight corners
+  // (bottom and top of its length) projected one by one. The camera is moved so that the image
+  // border sweeps across the benchmark pile: objects wholly in view, cut by the border, and out.
+  const Scene base = g::bench::pile_scene();
+  const std::vector<GraspHypothesis> sampled = sample_all(base);
+  int cut = 0, kept = 0;
+  for (const Eigen::Vector2d& shift : {Eigen::Vector2d(0, 0), Eigen::Vector2d(0.33, 0), Eigen::Vector2d(-0.36, 0.05),
+                                      Eigen::Vector2d(0.05, 0.22), Eigen::Vector2d(-0.1, -0.25)}) {
+    INFO("camera shifted by (" << shift.x() << ", " << shift.y() << ") m");
+    RgbdFrame frame;
+    frame.intrinsics = {640, 480, 525.0, 525.0, 319.5, 239.5};
+    Eigen::Matrix4d camera_to_table = Eigen::Matrix4d::Identity();
+    camera_to_table.block<3, 3>(0, 0) = Eigen::AngleAxisd(std::numbers::pi, Eigen::Vector3d::UnitX()).toRotationMatrix();
+    camera_to_table.block<3, 1>(0, 3) = Eigen::Vector3d(shift.x(), shift.y(), 0.7);
+    frame.camera_to_table = camera_to_table;
+    frame.has_camera_to_table = true;
+    Scene scene = base;
+    scene.frame = &frame;
+    std::vector<GraspHypothesis> hyps = sampled;
+    const int rejected = g::apply_field_of_view_filter(scene, hyps);
+    const Eigen::Isometry3d table_to_camera = Eigen::Isometry3d(camera_to_table).inverse();
+    const auto seen = [&](const Eigen::Vector2d& xy, double z) {
+      const Eigen::Vector3d p = table_to_camera * Eigen::Vector3d(xy.x(), xy.y(), z);
+      if (!(p.z() > 1e-6)) return false;
+      const double u = 525.0 * p.x() / p.z() + 319.5, v = 525.0 * p.y() / p.z() + 239.5;
+      const double border = g::FieldOfViewOptions{}.border_px;
+      return u >= border && u <= 639 - border && v >= border && v <= 479 - border;
+    };
+    int expected_rejections = 0, mismatched = 0;
+    for (const GraspHypothesis& h : hyps) {
+      const g::FingerPads pads = g::finger_pads(h, scene.gripper);
+      bool whole = true;
+      for (const auto& footprint : pads.footprints)
+        for (const Eigen::Vector2d& corner : footprint)
+          whole = whole && seen(corner, pads.bottom_z) && seen(corner, pads.bottom_z + scene.gripper.finger_depth);
+      expected_rejections += !whole;
+      mismatched += whole == h.rejected();
+    }
+    CHECK(mismatched == 0);
+    CHECK(rejected == expected_rejections);
+    if (shift.norm() > 0) cut += rejected > 0 && rejected < static_cast<int>(hyps.size());
+    kept += rejected < static_cast<int>(hyps.size());
+  }
+  CHECK(cut >= 3);  // the border did cut the pile
+  CHECK(kept == 5);
+}
+
 TEST_CASE("interference scores are signed pad distances, set before the collision filter") {
   Scene scene;
   scene.objects.push_back(object(1, box(0, 0, 0.04, 0.04), 0.05));

@@ -8,6 +8,7 @@
 #include <pilegrasp/grasping/grasping.hpp>
 #include <pilegrasp/status.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <optional>
 #include <string>
@@ -40,9 +41,47 @@ int apply_field_of_view_filter(const Scene& scene, std::vector<GraspHypothesis>&
   const Eigen::Isometry3d table_to_camera = Eigen::Isometry3d(frame.camera_to_table).inverse();
   const double lo_u = options.border_px, hi_u = k.width - 1 - options.border_px;
   const double lo_v = options.border_px, hi_v = k.height - 1 - options.border_px;
-  return detail::reject_in_runs(hypotheses, [&](const GraspHypothesis& g, std::size_t) -> std::string {
-    const detail::PadCorners pads = detail::pad_corners(g, scene.gripper);
+  const auto inside = [&](const std::optional<Eigen::Vector2d>& px, double margin) {
+    return px && px->x() >= lo_u + margin && px->x() <= hi_u - margin && px->y() >= lo_v + margin && px->y() <= hi_v - margin;
+  };
+  // Per run (one object and direction): whether every pad of a grasp with its contacts in the
+  // object's envelope is seen whole. Its pad points lie within pad_reach of a contact, so in the
+  // box (envelope grown by the reach) x (bottom, bottom + finger depth); the projection of a box
+  // in front of the camera lies in the convex hull of its corners' pixels, so corners inside the
+  // border by a margin far above rounding (1e-6 px, 1e-9 m) clear every pad point. Grasps the
+  // box does not cover (another height, a contact off the envelope) take the pad test.
+  struct RunView {
+    detail::RunDirection direction;
+    detail::Bounds envelope{INFINITY, INFINITY, -INFINITY, -INFINITY};
+    double bottom_z = 0;
+    bool all_seen = false;
+  };
+  const double reach = detail::pad_reach(scene.gripper) + 1e-9;
+  const auto run_view = [&](const GraspHypothesis& first) {
+    RunView view{detail::RunDirection(first)};
+    const auto object = std::find_if(scene.objects.begin(), scene.objects.end(),
+                                     [&](const DetectedObject& o) { return o.id == first.object_id; });
+    if (object == scene.objects.end() || object->polygon_m.empty()) return view;
+    view.envelope = detail::Bounds::of(object->polygon_m);
+    view.bottom_z = first.approach_height_m;
+    view.all_seen = std::isfinite(view.envelope.xmin) && std::isfinite(view.bottom_z);
+    for (const double x : {view.envelope.xmin - reach, view.envelope.xmax + reach})
+      for (const double y : {view.envelope.ymin - reach, view.envelope.ymax + reach})
+        for (const double z : {view.bottom_z - 1e-9, view.bottom_z + scene.gripper.finger_depth + 1e-9}) {
+          const Eigen::Vector3d p = table_to_camera * Eigen::Vector3d(x, y, z);
+          view.all_seen = view.all_seen && p.z() > 1e-6 + 1e-9 && inside(project(table_to_camera, k, {x, y, z}), 1e-6);
+        }
+    return view;
+  };
+  const auto in_envelope = [](const Eigen::Vector3d& p, const detail::Bounds& b) {
+    return p.x() >= b.xmin && p.x() <= b.xmax && p.y() >= b.ymin && p.y() <= b.ymax;
+  };
+  return detail::reject_in_runs(hypotheses, run_view, [&](const GraspHypothesis& g, std::size_t, const RunView& view) -> std::string {
     const double bottom_z = g.approach_height_m;
+    if (view.all_seen && bottom_z == view.bottom_z && in_envelope(g.contacts[0].position, view.envelope) &&
+        in_envelope(g.contacts[1].position, view.envelope))
+      return {};
+    const detail::PadCorners pads = detail::pad_corners(g, scene.gripper, view.direction.c, view.direction.s);
     // The pad's footprint at its bottom and at the top of its length: the column it descends through.
     for (std::size_t f = 0; f < 2; ++f)
       for (const double z : {bottom_z, bottom_z + scene.gripper.finger_depth})

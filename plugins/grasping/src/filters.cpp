@@ -30,8 +30,6 @@ std::string metres(double v) { return fixed(v, 4); }
 
 std::string degrees(double rad) { return fixed(rad * 180.0 / std::numbers::pi, 1); }
 
-Eigen::Vector2d closing_direction(const GraspHypothesis& g) { return {std::cos(g.yaw_rad), std::sin(g.yaw_rad)}; }
-
 double checked_own_tolerance(const FingerCollisionOptions& options) {
   const double t = options.own_object_tolerance;
   if (!(t >= 0) || !std::isfinite(t))
@@ -173,10 +171,12 @@ int apply_finger_collision_filter(const Scene& scene, std::vector<GraspHypothesi
       last_row = shapes.row(g.object_id, "finger_collision", g.index_in_object);
     rows[h] = last_row;
   }
-  return detail::reject_in_runs(hypotheses, [&](const GraspHypothesis& g, std::size_t h) -> std::string {
+  const auto run_direction = [](const GraspHypothesis& first) { return detail::RunDirection(first); };
+  return detail::reject_in_runs(hypotheses, run_direction, [&](const GraspHypothesis& g, std::size_t h,
+                                                               const detail::RunDirection& direction) -> std::string {
     const std::size_t row = rows[h];
     if (candidates[row].empty()) return {};
-    const double c = std::cos(g.yaw_rad), s = std::sin(g.yaw_rad);
+    const double c = direction.c, s = direction.s;
     const detail::PadCorners pads = detail::pad_corners(g, scene.gripper, c, s);
     const double bottom_z = g.approach_height_m;
     for (int f = 0; f < 2; ++f) {
@@ -292,8 +292,10 @@ int apply_friction_cone_filter(const Scene& scene, std::vector<GraspHypothesis>&
     end = std::copy_n(limit_text.data(), limit_length, end);
     return std::string(buf.data(), end);
   };
-  return detail::reject_in_runs(hypotheses, [&](const GraspHypothesis& g, std::size_t) -> std::string {
-    const Eigen::Vector2d d = closing_direction(g);
+  const auto run_direction = [](const GraspHypothesis& first) { return detail::RunDirection(first); };
+  return detail::reject_in_runs(hypotheses, run_direction, [&](const GraspHypothesis& g, std::size_t,
+                                                               const detail::RunDirection& direction) -> std::string {
+    const Eigen::Vector2d d(direction.c, direction.s);
     // Pad 1 pushes along +d, pad 2 along -d; each push must lie within the contact's cone
     // around its inward normal -u_i.
     const std::array<Eigen::Vector2d, 2> push{d, -d};

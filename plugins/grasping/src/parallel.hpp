@@ -9,6 +9,7 @@
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
+#include <cmath>
 #include <cstddef>
 #include <numeric>
 #include <string>
@@ -44,17 +45,20 @@ inline std::vector<std::size_t> direction_runs(const std::vector<GraspHypothesis
   return begins;
 }
 
-/// A filter's pass: test(g, h) for every hypothesis g = hypotheses[h] not rejected yet, run by run
-/// on the thread pool; a non-empty reason it returns rejects g. Returns how many it rejected.
-template <class Test>
-int reject_in_runs(std::vector<GraspHypothesis>& hypotheses, const Test& test) {
+/// A filter's pass with per-run state: state = make_run(first hypothesis of the run), then
+/// test(g, h, state) for every hypothesis g = hypotheses[h] of the run not rejected yet, run by
+/// run on the thread pool; a non-empty reason it returns rejects g. Returns how many it rejected.
+/// (What a run's hypotheses share, their object and direction, is worked out once per run.)
+template <class MakeRun, class Test>
+int reject_in_runs(std::vector<GraspHypothesis>& hypotheses, const MakeRun& make_run, const Test& test) {
   const std::vector<std::size_t> runs = direction_runs(hypotheses);
   std::vector<int> rejected_in_run(runs.size() - 1, 0);
   for_each_block(runs.size() - 1, [&](std::size_t run) {
+    auto state = make_run(hypotheses[runs[run]]);
     for (std::size_t h = runs[run]; h < runs[run + 1]; ++h) {
       GraspHypothesis& g = hypotheses[h];
       if (g.rejected()) continue;
-      std::string reason = test(g, h);
+      std::string reason = test(g, h, state);
       if (reason.empty()) continue;
       g.rejected_reason = std::move(reason);
       ++rejected_in_run[run];
@@ -62,5 +66,20 @@ int reject_in_runs(std::vector<GraspHypothesis>& hypotheses, const Test& test) {
   });
   return std::accumulate(rejected_in_run.begin(), rejected_in_run.end(), 0);
 }
+
+/// The same without per-run state: test(g, h).
+template <class Test>
+int reject_in_runs(std::vector<GraspHypothesis>& hypotheses, const Test& test) {
+  return reject_in_runs(
+      hypotheses, [](const GraspHypothesis&) { return 0; },
+      [&](const GraspHypothesis& g, std::size_t h, int) { return test(g, h); });
+}
+
+/// cos and sin of a run's direction: every hypothesis of a run has the same yaw, bit for bit
+/// (direction_runs), so these are the values each would compute for itself.
+struct RunDirection {
+  double c = 1, s = 0;
+  explicit RunDirection(const GraspHypothesis& first) : c(std::cos(first.yaw_rad)), s(std::sin(first.yaw_rad)) {}
+};
 
 }  // namespace pilegrasp::grasping::detail
