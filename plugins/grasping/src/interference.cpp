@@ -311,6 +311,7 @@ ObjectRanking rank(const Scene& scene, std::vector<GraspHypothesis>& hypotheses,
     std::array<NearestMemo, 2> memos;  // per finger
     std::array<std::array<ScoredPad, kScoredPads>, 2> scored{};  // per finger, the last pads scored
     std::array<std::size_t, 2> scored_next{0, 0};
+    std::size_t lead = 0;  // the finger scored first
     std::vector<Candidate> near_objects;
     std::vector<SegmentCandidate> near_segments;
     near_objects.reserve(n);
@@ -445,8 +446,13 @@ ObjectRanking rank(const Scene& scene, std::vector<GraspHypothesis>& hypotheses,
       // The run's frame holds cos and sin of its yaw (the reference path has no frame).
       const detail::PadCorners pads =
           reference ? detail::pad_corners(g, gripper) : detail::pad_corners(g, gripper, frame->c, frame->s);
-      for (const auto& corners : pads) {
-        const std::size_t finger = &corners == &pads[0] ? 0 : 1;
+      // The finger that scored lower in the run's previous grasp first: its score then bounds the
+      // other's search (the score is the minimum of the two, whatever the order).
+      double after_first = best;
+      for (std::size_t step = 0; step < 2; ++step) {
+        const std::size_t finger = step == 0 ? lead : 1 - lead;
+        if (step == 1) after_first = best;
+        const auto& corners = pads[finger];
         const detail::Bounds pad_bounds = detail::Bounds::of(corners);
         if (reference) {
           detail::GeometryPtr pad;  // built only when some object is near enough to matter
@@ -477,6 +483,7 @@ ObjectRanking rank(const Scene& scene, std::vector<GraspHypothesis>& hypotheses,
         score_pad(corners, pad_bounds, finger, g, row, best);
         record.after = best;
       }
+      if (best < after_first) lead = 1 - lead;
       g.interference_score = best;
     }
   };
