@@ -37,7 +37,6 @@ struct Pair {
   double width = 0.0;
 };
 
-
 struct Buffers {
   std::vector<Eigen::Vector2d> vertices;  ///< every ring's vertices, outer first, then the holes
   std::vector<Edge> edges;
