@@ -42,17 +42,47 @@ void build_material_grid(ObjectSegments& out, const Bounds& bounds) {
   const std::size_t nx = static_cast<std::size_t>(grid.nx);
   constexpr std::int8_t kUnknown = 2;
   grid.cells.assign(nx * static_cast<std::size_t>(grid.ny), kUnknown);
-  // Cells a segment envelope inflated by kGridSlack touches are left to CGAL (the slack is
-  // ~1e8 times the rounding of a cell index, so no touched cell is missed).
+  // Cells a segment inflated by kGridSlack touches are left to CGAL (the slack is ~1e8 times
+  // the rounding of a cell index, so no touched cell is missed).
   const auto clamp_index = [](double f, int n) { return std::clamp(static_cast<int>(std::floor(f)), 0, n - 1); };
-  for (const Bounds& b : out.boxes) {
+  for (std::size_t k = 0; k < out.boxes.size(); ++k) {
+    const Bounds& b = out.boxes[k];
     const int ix0 = clamp_index((b.xmin - kGridSlack - grid.x0) * grid.inverse_cell, grid.nx);
     const int ix1 = clamp_index((b.xmax + kGridSlack - grid.x0) * grid.inverse_cell, grid.nx);
     const int iy0 = clamp_index((b.ymin - kGridSlack - grid.y0) * grid.inverse_cell, grid.ny);
     const int iy1 = clamp_index((b.ymax + kGridSlack - grid.y0) * grid.inverse_cell, grid.ny);
-    for (int iy = iy0; iy <= iy1; ++iy)
-      std::fill_n(grid.cells.begin() + static_cast<std::ptrdiff_t>(static_cast<std::size_t>(iy) * nx + static_cast<std::size_t>(ix0)),
-                  ix1 - ix0 + 1, std::int8_t{-1});
+    if (ix0 == ix1 || iy0 == iy1) {
+      // One column or row of cells: the segment, connected, crosses every one of them.
+      for (int iy = iy0; iy <= iy1; ++iy)
+        std::fill_n(grid.cells.begin() + static_cast<std::ptrdiff_t>(static_cast<std::size_t>(iy) * nx + static_cast<std::size_t>(ix0)),
+                    ix1 - ix0 + 1, std::int8_t{-1});
+      continue;
+    }
+    // A slanted segment misses some cells of its envelope: per row of cells, only those within
+    // the slack of the x range the segment spans over the row's y band (its ends' x at the band's
+    // edges, clamped to the segment) are left to CGAL. The slack is ~1e8 times the rounding of
+    // these coordinates, so no cell the segment touches is missed.
+    const Kernel::Point_2& a = out.segments[k].source();
+    const Kernel::Point_2& e = out.segments[k].target();
+    const double dx = e.x() - a.x(), dy = e.y() - a.y();
+    const double cell = 1.0 / grid.inverse_cell;
+    for (int iy = iy0; iy <= iy1; ++iy) {
+      const double band_lo = std::max(b.ymin, grid.y0 + iy * cell - kGridSlack);
+      const double band_hi = std::min(b.ymax, grid.y0 + (iy + 1) * cell + kGridSlack);
+      // (A nearly horizontal segment spans the whole envelope in every row; below a slope of 1e-5
+      // the rounding of t, magnified by dx / dy, could otherwise approach the slack.)
+      double x_lo = b.xmin, x_hi = b.xmax;
+      if (std::abs(dy) >= 1e-5 * std::abs(dx) && band_lo <= band_hi) {
+        const double t0 = std::clamp((band_lo - a.y()) / dy, 0.0, 1.0), t1 = std::clamp((band_hi - a.y()) / dy, 0.0, 1.0);
+        x_lo = std::min(a.x() + t0 * dx, a.x() + t1 * dx);
+        x_hi = std::max(a.x() + t0 * dx, a.x() + t1 * dx);
+      }
+      const int from = std::max(ix0, clamp_index((x_lo - kGridSlack - grid.x0) * grid.inverse_cell, grid.nx));
+      const int to = std::min(ix1, clamp_index((x_hi + kGridSlack - grid.x0) * grid.inverse_cell, grid.nx));
+      if (from <= to)
+        std::fill_n(grid.cells.begin() + static_cast<std::ptrdiff_t>(static_cast<std::size_t>(iy) * nx + static_cast<std::size_t>(from)),
+                    to - from + 1, std::int8_t{-1});
+    }
   }
   // Runs of other cells along a row share one answer (touching cells with no boundary between
   // them), and so does a run touching a run of the row below: that run's answer, else CGAL at the
