@@ -17,11 +17,11 @@ namespace pilegrasp::grasping {
 
 namespace {
 
-/// Pixel of a table-frame point, or nullopt behind the camera.
+/// Pixel of a table-frame point, or nullopt unless it lies more than min_depth in front of the camera.
 std::optional<Eigen::Vector2d> project(const Eigen::Isometry3d& table_to_camera, const CameraIntrinsics& k,
-                                       const Eigen::Vector3d& p_table) {
+                                       const Eigen::Vector3d& p_table, double min_depth = 1e-6) {
   const Eigen::Vector3d p = table_to_camera * p_table;
-  if (!(p.z() > 1e-6)) return std::nullopt;
+  if (!(p.z() > min_depth)) return std::nullopt;
   return Eigen::Vector2d(k.fx * p.x() / p.z() + k.cx, k.fy * p.y() / p.z() + k.cy);
 }
 
@@ -67,10 +67,8 @@ int apply_field_of_view_filter(const Scene& scene, std::vector<GraspHypothesis>&
     view.all_seen = std::isfinite(view.envelope.xmin) && std::isfinite(view.bottom_z);
     for (const double x : {view.envelope.xmin - reach, view.envelope.xmax + reach})
       for (const double y : {view.envelope.ymin - reach, view.envelope.ymax + reach})
-        for (const double z : {view.bottom_z - 1e-9, view.bottom_z + scene.gripper.finger_depth + 1e-9}) {
-          const Eigen::Vector3d p = table_to_camera * Eigen::Vector3d(x, y, z);
-          view.all_seen = view.all_seen && p.z() > 1e-6 + 1e-9 && inside(project(table_to_camera, k, {x, y, z}), 1e-6);
-        }
+        for (const double z : {view.bottom_z - 1e-9, view.bottom_z + scene.gripper.finger_depth + 1e-9})
+          view.all_seen = view.all_seen && inside(project(table_to_camera, k, {x, y, z}, 1e-6 + 1e-9), 1e-6);
     return view;
   };
   const auto in_envelope = [](const Eigen::Vector3d& p, const detail::Bounds& b) {
