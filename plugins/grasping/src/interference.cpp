@@ -41,8 +41,10 @@ struct PadQuery {
   detail::Bounds local;
   std::array<detail::Bounds, 4> side_local;
   std::array<Eigen::Vector2d, 4> corners_local;
-  /// The sides facing -x, +x, -y, +y in the grasp frame (indices into `sides`).
-  std::size_t left = 0, right = 0, bottom = 0, top = 0;
+  /// The sides facing -x, +x, -y, +y in the grasp frame (indices into `sides`): pad_corners lists
+  /// both pads' corners counter-clockwise from the pad's (-x, -y) corner in the grasp frame, whose
+  /// x is the closing direction, so side 0 faces -y, 1 faces +x, 2 faces +y and 3 faces -x.
+  static constexpr std::size_t left = 3, right = 1, bottom = 0, top = 2;
 };
 
 PadQuery make_pad_query(const std::array<Eigen::Vector2d, 4>& corners, const GraspFrame& frame) {
@@ -56,14 +58,6 @@ PadQuery make_pad_query(const std::array<Eigen::Vector2d, 4>& corners, const Gra
     q.sides[k] = Kernel::Segment_2(Kernel::Point_2(corners[k].x(), corners[k].y()), Kernel::Point_2(corners[l].x(), corners[l].y()));
     q.side_local[k] = {std::min(local[k].x(), local[l].x()), std::min(local[k].y(), local[l].y()),
                        std::max(local[k].x(), local[l].x()), std::max(local[k].y(), local[l].y())};
-  }
-  const auto mid_x = [&](std::size_t k) { return q.side_local[k].xmin + q.side_local[k].xmax; };
-  const auto mid_y = [&](std::size_t k) { return q.side_local[k].ymin + q.side_local[k].ymax; };
-  for (std::size_t k = 1; k < 4; ++k) {
-    if (mid_x(k) < mid_x(q.left)) q.left = k;
-    if (mid_x(k) > mid_x(q.right)) q.right = k;
-    if (mid_y(k) < mid_y(q.bottom)) q.bottom = k;
-    if (mid_y(k) > mid_y(q.top)) q.top = k;
   }
   return q;
 }
@@ -349,13 +343,16 @@ ObjectRanking rank(const Scene& scene, std::vector<GraspHypothesis>& hypotheses,
         const std::size_t j = o.index;
         if (o.apart_by > 0 && o.apart_by >= pad_best.value) break;
         if (!(o.top_height > bottom_z)) continue;
-        const double table_gap2 = gap2(pad_bounds, o.table);
-        const double grasp_gap2 = gap2(query.local, o.grasp);
-        const double larger = std::max(table_gap2, grasp_gap2);
         // A positive table-frame gap is exact (envelopes from the same coordinates), so only
         // table_gap == 0 can mean an overlap; a grasp-frame gap within the slack may be rounding.
-        const bool may_overlap = !(table_gap2 > 0 || grasp_gap2 > kBoundSlack * kBoundSlack);
-        // A possible overlap is never pruned: it may be deeper than the best so far.
+        // A possible overlap is never pruned: it may be deeper than the best so far. (The
+        // grasp-frame gap alone prunes most neighbours: the larger gap prunes whenever it does.)
+        const double grasp_gap2 = gap2(query.local, o.grasp);
+        const bool grasp_apart = grasp_gap2 > kBoundSlack * kBoundSlack;
+        if (grasp_apart && pad_best.pruned(grasp_gap2)) continue;
+        const double table_gap2 = gap2(pad_bounds, o.table);
+        const double larger = std::max(table_gap2, grasp_gap2);
+        const bool may_overlap = !(table_gap2 > 0 || grasp_apart);
         if (!may_overlap && pad_best.pruned(larger)) continue;
         near_objects.push_back({may_overlap ? 0.0 : larger, j});
       }
