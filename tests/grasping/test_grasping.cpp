@@ -542,6 +542,33 @@ TEST_CASE("bad input names the object and the field") {
   CHECK_THROWS_WITH(g::rank_by_interference(scene, hyps), Catch::Contains("object 99"));
 }
 
+TEST_CASE("a hypothesis naming an object not in the scene is reported, the first one when several do") {
+  // The filter and the ranker look the objects up block by block in parallel; the error must be
+  // the one a serial pass gives: the first such hypothesis in order, on any number of threads.
+  Scene scene;
+  scene.objects.push_back(object(1, box(0, 0, 0.04, 0.04), 0.05));
+  scene.objects.push_back(object(2, box(0.041, 0, 0.08, 0.04), 0.05));
+  auto hyps = sample_all(scene);
+  REQUIRE(hyps.size() > 300);
+  hyps[150].object_id = 98;
+  hyps[300].object_id = 99;
+  const std::string first = "hypothesis " + std::to_string(hyps[150].index_in_object) + " names object 98";
+  for (const int threads : {1, 2}) {
+    INFO(threads << " thread(s)");
+    const tbb::global_control limit(tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(threads));
+    auto copy = hyps;
+    CHECK_THROWS_WITH(g::apply_finger_collision_filter(scene, copy, {.include_own_object = true}),
+                      Catch::Contains("finger_collision: " + first));
+    copy = hyps;
+    CHECK_THROWS_WITH(g::rank_by_interference(scene, copy), Catch::Contains("interference: " + first));
+    // A rejected hypothesis is not looked up by the filter: the next unknown one is reported.
+    copy = hyps;
+    copy[150].rejected_reason = "stroke: rejected earlier";
+    CHECK_THROWS_WITH(g::apply_finger_collision_filter(scene, copy, {.include_own_object = true}),
+                      Catch::Contains("names object 99"));
+  }
+}
+
 TEST_CASE("reachability rejects what the cell's inverse kinematics refuses") {
   Scene scene;
   scene.objects.push_back(object(1, box(0, 0, 0.04, 0.04), 0.05));

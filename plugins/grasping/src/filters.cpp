@@ -159,18 +159,10 @@ int apply_finger_collision_filter(const Scene& scene, std::vector<GraspHypothesi
   for (std::size_t i = 0; i < shapes.shapes.size(); ++i)
     for (std::size_t j = 0; j < shapes.shapes.size(); ++j)
       if (i == j ? options.include_own_object : shapes.gap[i][j] <= reach) candidates[i].push_back(j);
-  // Rows first, in order (an unknown object id is reported for the first hypothesis that has
-  // it); then runs of one object and direction in parallel, each writing only its hypotheses.
-  // (A hypothesis usually has the previous one's object: its row is tried first.)
-  std::vector<std::size_t> rows(hypotheses.size(), SIZE_MAX);
-  std::size_t last_row = SIZE_MAX;
-  for (std::size_t h = 0; h < hypotheses.size(); ++h) {
-    const GraspHypothesis& g = hypotheses[h];
-    if (g.rejected()) continue;
-    if (last_row >= shapes.shapes.size() || shapes.shapes[last_row].id != g.object_id)
-      last_row = shapes.row(g.object_id, "finger_collision", g.index_in_object);
-    rows[h] = last_row;
-  }
+  // Rows first (an unknown object id is reported for the first hypothesis that has it); then
+  // the pads, block by block in parallel, each block writing only its hypotheses.
+  const std::vector<std::size_t> rows =
+      detail::object_rows(shapes, hypotheses, "finger_collision", [](const GraspHypothesis& g) { return g.rejected(); });
   const auto run_direction = [](const GraspHypothesis& first) { return detail::RunDirection(first); };
   return detail::reject_in_runs(hypotheses, run_direction, [&](const GraspHypothesis& g, std::size_t h,
                                                                const detail::RunDirection& direction) -> std::string {

@@ -241,21 +241,17 @@ ObjectRanking rank(const Scene& scene, std::vector<GraspHypothesis>& hypotheses,
   }
   const std::vector<ObjectSegments>& segments = geometry->segments();
 
-  // Each hypothesis's object row (serially: an unknown object id is reported in order), and
-  // each object's grasp height from its first hypothesis (table level when it has none).
-  std::vector<std::size_t> rows(hypotheses.size());
+  // Each hypothesis's object row (an unknown object id is reported for the first hypothesis that
+  // has it), and each object's grasp height from its first hypothesis (table level when it has none).
+  const std::vector<std::size_t> rows =
+      detail::object_rows(shapes, hypotheses, "interference", [](const GraspHypothesis&) { return false; });
   std::vector<double> grasp_height(n, 0.0);
   std::vector<bool> height_known(n, false);
-  {
-    std::size_t row = 0;
-    for (std::size_t h = 0; h < hypotheses.size(); ++h) {
-      const GraspHypothesis& g = hypotheses[h];
-      if (row >= n || shapes.shapes[row].id != g.object_id) row = shapes.row(g.object_id, "interference", g.index_in_object);
-      rows[h] = row;
-      if (!height_known[row]) {
-        grasp_height[row] = g.approach_height_m;
-        height_known[row] = true;
-      }
+  for (std::size_t h = 0; h < hypotheses.size(); ++h) {
+    const std::size_t row = rows[h];
+    if (!height_known[row]) {
+      grasp_height[row] = hypotheses[h].approach_height_m;
+      height_known[row] = true;
     }
   }
   // Blocks of work: runs of one object and direction (detail::direction_runs), whose grasp

@@ -9,6 +9,7 @@
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstddef>
 #include <numeric>
@@ -31,40 +32,67 @@ void for_each_block(std::size_t n_blocks, const Body& body) {
   });
 }
 
+/// Hypotheses per block of the filters' and direction_runs' parallel loops: fixed, so that the
+/// blocks depend on the input only. (A serial pass over a pile's hypotheses streams 1.4 MB: about
+/// 18 us on this machine, which five filters and the ranker would each pay on one thread.)
+inline constexpr std::size_t kHypothesisBlock = 64;
+
+/// Whether two hypotheses belong to one run: the same object and direction (bit for bit).
+[[gnu::always_inline]] inline bool same_run(const GraspHypothesis& a, const GraspHypothesis& b) {
+  return a.object_id == b.object_id && a.yaw_rad == b.yaw_rad;
+}
+
 /// Where the runs of consecutive hypotheses with the same object and direction begin, with
 /// hypotheses.size() appended: run r is [begins[r], begins[r + 1]). The sampler emits such runs
-/// (object, then direction), and the grasping stages' per-direction caches and warm starts live
-/// within one run, so runs are their parallel blocks.
+/// (object, then direction), and the ranker's per-direction caches and warm starts live within
+/// one run, so runs are its parallel blocks. Found block by block on the thread pool.
 inline std::vector<std::size_t> direction_runs(const std::vector<GraspHypothesis>& hypotheses) {
+  const std::size_t n = hypotheses.size();
+  const std::size_t n_blocks = (n + kHypothesisBlock - 1) / kHypothesisBlock;
+  std::vector<std::vector<std::size_t>> begins_in_block(n_blocks);
+  for_each_block(n_blocks, [&](std::size_t b) {
+    const std::size_t end = std::min(n, (b + 1) * kHypothesisBlock);
+    for (std::size_t i = b * kHypothesisBlock; i < end; ++i)
+      if (i == 0 || !same_run(hypotheses[i], hypotheses[i - 1])) begins_in_block[b].push_back(i);
+  });
   std::vector<std::size_t> begins;
-  for (std::size_t i = 0; i < hypotheses.size(); ++i)
-    if (i == 0 || hypotheses[i].object_id != hypotheses[i - 1].object_id ||
-        !(hypotheses[i].yaw_rad == hypotheses[i - 1].yaw_rad))
-      begins.push_back(i);
-  begins.push_back(hypotheses.size());
+  for (const auto& block : begins_in_block) begins.insert(begins.end(), block.begin(), block.end());
+  begins.push_back(n);
   return begins;
 }
 
-/// A filter's pass with per-run state: state = make_run(first hypothesis of the run), then
-/// test(g, h, state) for every hypothesis g = hypotheses[h] of the run not rejected yet, run by
-/// run on the thread pool; a non-empty reason it returns rejects g. Returns how many it rejected.
-/// (What a run's hypotheses share, their object and direction, is worked out once per run.)
+/// A filter's pass with per-run state: test(g, h, state) for every hypothesis g = hypotheses[h]
+/// not rejected yet, in fixed blocks of hypotheses on the thread pool; a non-empty reason it
+/// returns rejects g. state = make_run(g') for some not-rejected hypothesis g' of g's run (the
+/// first of the run within g's block), so make_run must depend only on what a run's hypotheses
+/// share, their object and direction (and the object's grasp height). Returns how many it rejected.
 template <class MakeRun, class Test>
 int reject_in_runs(std::vector<GraspHypothesis>& hypotheses, const MakeRun& make_run, const Test& test) {
-  const std::vector<std::size_t> runs = direction_runs(hypotheses);
-  std::vector<int> rejected_in_run(runs.size() - 1, 0);
-  for_each_block(runs.size() - 1, [&](std::size_t run) {
-    auto state = make_run(hypotheses[runs[run]]);
-    for (std::size_t h = runs[run]; h < runs[run + 1]; ++h) {
-      GraspHypothesis& g = hypotheses[h];
-      if (g.rejected()) continue;
-      std::string reason = test(g, h, state);
-      if (reason.empty()) continue;
-      g.rejected_reason = std::move(reason);
-      ++rejected_in_run[run];
+  const std::size_t n = hypotheses.size();
+  const std::size_t n_blocks = (n + kHypothesisBlock - 1) / kHypothesisBlock;
+  std::vector<int> rejected_in_block(n_blocks, 0);
+  for_each_block(n_blocks, [&](std::size_t b) {
+    const std::size_t end = std::min(n, (b + 1) * kHypothesisBlock);
+    for (std::size_t run_begin = b * kHypothesisBlock; run_begin < end;) {
+      std::size_t run_end = run_begin + 1;
+      while (run_end < end && same_run(hypotheses[run_end], hypotheses[run_begin])) ++run_end;
+      std::size_t h = run_begin;
+      while (h < run_end && hypotheses[h].rejected()) ++h;
+      if (h < run_end) {
+        const auto state = make_run(hypotheses[h]);
+        for (; h < run_end; ++h) {
+          GraspHypothesis& g = hypotheses[h];
+          if (g.rejected()) continue;
+          std::string reason = test(g, h, state);
+          if (reason.empty()) continue;
+          g.rejected_reason = std::move(reason);
+          ++rejected_in_block[b];
+        }
+      }
+      run_begin = run_end;
     }
   });
-  return std::accumulate(rejected_in_run.begin(), rejected_in_run.end(), 0);
+  return std::accumulate(rejected_in_block.begin(), rejected_in_block.end(), 0);
 }
 
 /// The same without per-run state: test(g, h).

@@ -5,6 +5,7 @@
 // per-thread cache is keyed on the objects' content (ids, contours, holes, top heights), so a
 // new frame, or any change to an object, rebuilds it.
 #include "geos_util.hpp"
+#include "parallel.hpp"
 
 #include <pilegrasp/grasping/reference.hpp>
 
@@ -137,6 +138,38 @@ bool pad_overlaps(const Geos& geos, const PadFootprint& pad, const ObjectShape& 
 /// (then their distance is 0; CGAL point-in-polygon on one vertex).
 bool polygons_within(const ObjectShape& a, const ObjectSegments& a_segments, const ObjectShape& b,
                      const ObjectSegments& b_segments, double distance);
+
+/// [h]: the row in `shapes` of hypotheses[h]'s object, SIZE_MAX where skip(hypotheses[h]); found
+/// block by block on the thread pool. An object id not in the scene is reported for the first
+/// hypothesis that has it, as a serial pass would (SceneShapes::row's error, naming `who`).
+template <class Skip>
+std::vector<std::size_t> object_rows(const SceneShapes& shapes, const std::vector<GraspHypothesis>& hypotheses,
+                                     std::string_view who, const Skip& skip) {
+  const std::size_t n = hypotheses.size(), n_shapes = shapes.shapes.size();
+  const std::size_t n_blocks = (n + kHypothesisBlock - 1) / kHypothesisBlock;
+  std::vector<std::size_t> rows(n, SIZE_MAX);
+  std::vector<std::size_t> first_unknown(n_blocks, SIZE_MAX);
+  for_each_block(n_blocks, [&](std::size_t b) {
+    std::size_t row = SIZE_MAX;  // a hypothesis usually has the previous one's object: its row is tried first
+    const std::size_t end = std::min(n, (b + 1) * kHypothesisBlock);
+    for (std::size_t h = b * kHypothesisBlock; h < end; ++h) {
+      const GraspHypothesis& g = hypotheses[h];
+      if (skip(g)) continue;
+      if (row >= n_shapes || shapes.shapes[row].id != g.object_id) {
+        row = 0;
+        while (row < n_shapes && shapes.shapes[row].id != g.object_id) ++row;
+        if (row == n_shapes) {
+          first_unknown[b] = h;
+          return;
+        }
+      }
+      rows[h] = row;
+    }
+  });
+  for (const std::size_t h : first_unknown)
+    if (h != SIZE_MAX) (void)shapes.row(hypotheses[h].object_id, who, hypotheses[h].index_in_object);  // throws
+  return rows;
+}
 
 /// Every object's shape and segments, and (lazily) grasp frames and eroded cores, of one scene.
 class SceneGeometry {
