@@ -165,6 +165,19 @@ VertexDepth vertex_depth(const PadQuery& pad, const ShapeFrame& shape, const Obj
   return out;
 }
 
+/// An upper bound on the penetration depth of the pad into an object whose grasp-frame envelope
+/// is `envelope`, without looking at its boundary: an object vertex in the pad is at most half
+/// the pad's smaller side from the pad's sides, and a pad corner in the object is no farther from
+/// its boundary than from the envelope's sides (the boundary lies inside the envelope and the
+/// corner's way out of it crosses the boundary); 1e-9 m above that for rounding.
+double penetration_bound(const PadQuery& pad, const detail::Bounds& envelope) {
+  const detail::Bounds& box = pad.local;
+  double bound = 0.5 * std::min(box.xmax - box.xmin, box.ymax - box.ymin);
+  for (const Eigen::Vector2d& c : pad.corners_local)
+    bound = std::max(bound, std::min({c.x() - envelope.xmin, envelope.xmax - c.x(), c.y() - envelope.ymin, envelope.ymax - c.y()}));
+  return bound + 1e-9;
+}
+
 /// The whole depth, from the vertices' part (vertex_depth of the same pad and object).
 double penetration_depth(const PadQuery& pad, const std::array<Eigen::Vector2d, 4>& corners, const ObjectSegments& object,
                          const ShapeFrame& shape, double floor, const VertexDepth& vertices,
@@ -358,6 +371,9 @@ ObjectRanking rank(const Scene& scene, std::vector<GraspHypothesis>& hypotheses,
       bool overlapping = false;
       for (const Candidate& o : near_objects) {
         if (o.gap != 0) continue;
+        // With a penetration of -best known (the other pad's, or another object's), an object
+        // this pad cannot penetrate deeper leaves the score as it is: no need to look.
+        if (best < 0 && penetration_bound(query, frame->shapes[o.index].all) < -best) continue;
         const detail::PadFootprint footprint{&corners, pad_bounds, frame->c, frame->s, query.corners_local, query.local};
         const VertexDepth vertices = vertex_depth(query, frame->shapes[o.index], segments[o.index]);
         std::array<std::int8_t, 4> corner_in_material{-1, -1, -1, -1};  // answers pad_overlaps took
