@@ -25,17 +25,14 @@ namespace {
 
 bool in_material_by_rings(const ObjectSegments& shape, const Kernel::Point_2& p);
 
-/// Cells per side at most, and the smallest cell (m): a 12 cm object gets 2.5 mm cells. (Measured
-/// on the rendered pile: 48 cells cost 0.9 % fewer instructions in the grasp stages than 64 and
-/// 0.2 % fewer than 32; the build costs more than the CGAL fallbacks it saves beyond that.)
-constexpr int kGridCells = 48;
+/// The smallest cell (m).
 constexpr double kMinCell = 5e-4;
 
-void build_material_grid(ObjectSegments& out, const Bounds& bounds) {
+void build_material_grid(ObjectSegments& out, const Bounds& bounds, int grid_cells) {
   ObjectSegments::MaterialGrid& grid = out.grid;
   const double extent = std::max(bounds.xmax - bounds.xmin, bounds.ymax - bounds.ymin);
   if (!(extent > 0) || !std::isfinite(extent) || out.segments.empty()) return;  // nx = 0: always ask CGAL
-  const double cell = std::max(kMinCell, extent / kGridCells);
+  const double cell = std::max(kMinCell, extent / grid_cells);
   grid.x0 = bounds.xmin - cell;  // one cell of margin on each side: the outside region touches every edge
   grid.y0 = bounds.ymin - cell;
   grid.inverse_cell = 1.0 / cell;
@@ -114,7 +111,7 @@ void build_material_grid(ObjectSegments& out, const Bounds& bounds) {
 
 }  // namespace
 
-ObjectSegments object_segments(const ObjectShape& shape) {
+ObjectSegments object_segments(const ObjectShape& shape, int grid_cells) {
   ObjectSegments out;
   for (const auto& chunk : shape.chunks) {
     out.first.push_back(out.segments.size());
@@ -136,7 +133,7 @@ ObjectSegments object_segments(const ObjectShape& shape) {
     for (std::size_t k = 0; k + 1 < ring.size(); ++k) r.emplace_back(ring[k].x(), ring[k].y());
     out.ring_bounds.push_back(Bounds::of(ring));
   }
-  build_material_grid(out, shape.bounds);
+  build_material_grid(out, shape.bounds, grid_cells);
   return out;
 }
 
@@ -457,7 +454,7 @@ const SceneGeometry::Cores& SceneGeometry::cores(double tolerance) {
     if (empty == 2) geos.fail("GEOSisEmpty");
     if (empty) return;
     cores.shapes[i].emplace(shape_of_valid_polygon(geos, full.id, full.top_height, std::move(core)));
-    cores.segments[i] = object_segments(*cores.shapes[i]);
+    cores.segments[i] = object_segments(*cores.shapes[i], kCoreGridCells);
   });
   return cores_.emplace(tolerance, std::move(cores)).first->second;
 }

@@ -55,7 +55,13 @@ struct ObjectSegments {
     std::vector<std::int8_t> cells;  ///< [iy * nx + ix]: 1 material, 0 outside, -1 ask CGAL
   } grid;
 };
-ObjectSegments object_segments(const ObjectShape& shape);
+/// Material grid cells per side at most: a 12 cm object gets 2.5 mm cells. Measured on the
+/// rendered pile (grasp-stage instructions): 48 cells 0.9 % fewer than 64 and 0.2 % fewer than
+/// 32; beyond that the build costs more than the CGAL fallbacks it saves. The own-object cores
+/// are asked far less often (only by the own-object pad test): 24 cells, 0.55 % fewer than 48.
+inline constexpr int kGridCells = 48;
+inline constexpr int kCoreGridCells = 24;
+ObjectSegments object_segments(const ObjectShape& shape, int grid_cells = kGridCells);
 
 /// How near (m) a segment's envelope may come to a grid cell before the cell is left to CGAL:
 /// far above the rounding of a cell index (~1e-17 m), far below any contour detail.
