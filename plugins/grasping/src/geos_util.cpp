@@ -222,9 +222,14 @@ SceneShapes make_scene_shapes(const Geos& geos, const Scene& scene) {
   return s;
 }
 
-std::size_t SceneShapes::row(int object_id, std::string_view who, int hypothesis_index) const {
+std::size_t SceneShapes::find_row(int object_id) const {
   for (std::size_t i = 0; i < shapes.size(); ++i)
     if (shapes[i].id == object_id) return i;
+  return SIZE_MAX;
+}
+
+std::size_t SceneShapes::row(int object_id, std::string_view who, int hypothesis_index) const {
+  if (const std::size_t i = find_row(object_id); i != SIZE_MAX) return i;
   throw InputError(std::string(who) + ": hypothesis " + std::to_string(hypothesis_index) + " names object " +
                    std::to_string(object_id) + ", which is not in the scene");
 }

@@ -121,6 +121,8 @@ struct SceneShapes {
   std::vector<std::vector<double>> gap;         ///< (i, j) bounding-box gap, <= polygon distance
   /// Row of an object id; throws InputError naming `who` when absent.
   [[nodiscard]] std::size_t row(int object_id, std::string_view who, int hypothesis_index) const;
+  /// Row of an object id, SIZE_MAX when absent.
+  [[nodiscard]] std::size_t find_row(int object_id) const;
 };
 SceneShapes make_scene_shapes(const Geos& geos, const Scene& scene);
 /// Throws InputError when object i shares its id with an object before it.

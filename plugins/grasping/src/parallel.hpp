@@ -32,9 +32,9 @@ void for_each_block(std::size_t n_blocks, const Body& body) {
   });
 }
 
-/// Hypotheses per block of the filters' and direction_runs' parallel loops: fixed, so that the
-/// blocks depend on the input only. (A serial pass over a pile's hypotheses streams 1.4 MB: about
-/// 18 us on this machine, which five filters and the ranker would each pay on one thread.)
+/// Hypotheses per block of the filters' parallel loops (and the object-row lookups): fixed, so
+/// that the blocks depend on the input only. (A serial pass over a pile's hypotheses streams
+/// 1.4 MB: about 18 us on this machine, which each filter paid on one thread to find its runs.)
 inline constexpr std::size_t kHypothesisBlock = 64;
 
 /// Whether two hypotheses belong to one run: the same object and direction (bit for bit).
@@ -45,19 +45,13 @@ inline constexpr std::size_t kHypothesisBlock = 64;
 /// Where the runs of consecutive hypotheses with the same object and direction begin, with
 /// hypotheses.size() appended: run r is [begins[r], begins[r + 1]). The sampler emits such runs
 /// (object, then direction), and the ranker's per-direction caches and warm starts live within
-/// one run, so runs are its parallel blocks. Found block by block on the thread pool.
+/// one run, so runs are its parallel blocks. (One serial pass: done block by block on the pool
+/// it took as long, 19-21 us against 15-28.)
 inline std::vector<std::size_t> direction_runs(const std::vector<GraspHypothesis>& hypotheses) {
-  const std::size_t n = hypotheses.size();
-  const std::size_t n_blocks = (n + kHypothesisBlock - 1) / kHypothesisBlock;
-  std::vector<std::vector<std::size_t>> begins_in_block(n_blocks);
-  for_each_block(n_blocks, [&](std::size_t b) {
-    const std::size_t end = std::min(n, (b + 1) * kHypothesisBlock);
-    for (std::size_t i = b * kHypothesisBlock; i < end; ++i)
-      if (i == 0 || !same_run(hypotheses[i], hypotheses[i - 1])) begins_in_block[b].push_back(i);
-  });
   std::vector<std::size_t> begins;
-  for (const auto& block : begins_in_block) begins.insert(begins.end(), block.begin(), block.end());
-  begins.push_back(n);
+  for (std::size_t i = 0; i < hypotheses.size(); ++i)
+    if (i == 0 || !same_run(hypotheses[i], hypotheses[i - 1])) begins.push_back(i);
+  begins.push_back(hypotheses.size());
   return begins;
 }
 

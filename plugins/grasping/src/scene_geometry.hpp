@@ -162,9 +162,8 @@ std::vector<std::size_t> object_rows(const SceneShapes& shapes, const std::vecto
       const GraspHypothesis& g = hypotheses[h];
       if (skip(g)) continue;
       if (row >= n_shapes || shapes.shapes[row].id != g.object_id) {
-        row = 0;
-        while (row < n_shapes && shapes.shapes[row].id != g.object_id) ++row;
-        if (row == n_shapes) {
+        row = shapes.find_row(g.object_id);
+        if (row == SIZE_MAX) {
           first_unknown[b] = h;
           return;
         }
