@@ -163,9 +163,8 @@ int apply_finger_collision_filter(const Scene& scene, std::vector<GraspHypothesi
   // the pads, block by block in parallel, each block writing only its hypotheses.
   const std::vector<std::size_t> rows =
       detail::object_rows(shapes, hypotheses, "finger_collision", [](const GraspHypothesis& g) { return g.rejected(); });
-  const auto run_direction = [](const GraspHypothesis& first) { return detail::RunDirection(first); };
-  return detail::reject_in_runs(hypotheses, run_direction, [&](const GraspHypothesis& g, std::size_t h,
-                                                               const detail::RunDirection& direction) -> std::string {
+  return detail::reject_in_runs(hypotheses, detail::run_direction, [&](const GraspHypothesis& g, std::size_t h,
+                                                                       const detail::RunDirection& direction) -> std::string {
     const std::size_t row = rows[h];
     if (candidates[row].empty()) return {};
     const double c = direction.c, s = direction.s;
@@ -284,9 +283,8 @@ int apply_friction_cone_filter(const Scene& scene, std::vector<GraspHypothesis>&
     end = std::copy_n(limit_text.data(), limit_length, end);
     return std::string(buf.data(), end);
   };
-  const auto run_direction = [](const GraspHypothesis& first) { return detail::RunDirection(first); };
-  return detail::reject_in_runs(hypotheses, run_direction, [&](const GraspHypothesis& g, std::size_t,
-                                                               const detail::RunDirection& direction) -> std::string {
+  return detail::reject_in_runs(hypotheses, detail::run_direction, [&](const GraspHypothesis& g, std::size_t,
+                                                                       const detail::RunDirection& direction) -> std::string {
     const Eigen::Vector2d d(direction.c, direction.s);
     // Pad 1 pushes along +d, pad 2 along -d; each push must lie within the contact's cone
     // around its inward normal -u_i.

@@ -103,5 +103,7 @@ struct RunDirection {
   double c = 1, s = 0;
   explicit RunDirection(const GraspHypothesis& first) : c(std::cos(first.yaw_rad)), s(std::sin(first.yaw_rad)) {}
 };
+/// reject_in_runs's make_run for filters whose per-run state is the direction alone.
+inline const auto run_direction = [](const GraspHypothesis& first) { return RunDirection(first); };
 
 }  // namespace pilegrasp::grasping::detail
