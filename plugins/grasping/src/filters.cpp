@@ -89,14 +89,6 @@ char* detail::write_fixed(char* out, double v, int precision) {
   return out;
 }
 
-double opening_width(const GraspHypothesis& grasp, const GripperDescription& gripper) {
-  return grasp.width_m + 2 * gripper.approach_clearance;
-}
-
-bool within_stroke(const GraspHypothesis& grasp, const GripperDescription& gripper) {
-  return opening_width(grasp, gripper) <= gripper.max_stroke && grasp.width_m >= gripper.min_stroke;
-}
-
 int apply_stroke_filter(const GripperDescription& gripper, std::vector<GraspHypothesis>& hypotheses) {
   const std::string max_text = metres(gripper.max_stroke) + " m";
   return detail::reject_in_runs(hypotheses, [&](const GraspHypothesis& g, std::size_t) -> std::string {

@@ -222,6 +222,34 @@ double penetration_depth(const PadQuery& pad, const std::array<Eigen::Vector2d, 
   return depth;
 }
 
+struct Candidate {
+  double gap;  ///< squared envelope gap: a lower bound on the squared distance to the pad
+  std::size_t index;
+};
+struct SegmentCandidate {
+  double gap;  ///< squared
+  std::size_t object, segment;
+};
+struct Neighbour {
+  double apart_by;  ///< lower bound on the distance from any pad of the run's grasps
+  double top_height;
+  detail::Bounds table, grasp;  ///< envelopes in the table frame and the run's grasp frame
+  std::size_t index;
+};
+/// A run's working lists, kept per thread: their capacity carries over from one run to the
+/// next (three allocations per run were 1 % of the ranking). Runs do not nest.
+struct RunScratch {
+  std::vector<Candidate> near_objects;
+  std::vector<SegmentCandidate> near_segments;
+  std::vector<Neighbour> neighbours;
+};
+/// (A function, not a thread_local at the use: each access to a plugin's thread_local costs a
+/// __tls_get_addr call.)
+[[gnu::noinline]] RunScratch& run_scratch() {
+  thread_local RunScratch scratch;
+  return scratch;
+}
+
 /// Hypothesis scores, the matrix and the order. `reference`: one GEOS query per candidate pad
 /// and object (prepared intersects, then the prepared-boundary distance or the penetration
 /// depth), as first written. Otherwise the same minimum, searched nearest envelope first with
@@ -279,20 +307,6 @@ ObjectRanking rank(const Scene& scene, std::vector<GraspHypothesis>& hypotheses,
     for (std::size_t r = 0; r + 1 < runs.size(); ++r) run_frames[r] = &geometry->built_frame(yaws[r]);
   }
 
-  struct Candidate {
-    double gap;  ///< squared envelope gap: a lower bound on the squared distance to the pad
-    std::size_t index;
-  };
-  struct SegmentCandidate {
-    double gap;  ///< squared
-    std::size_t object, segment;
-  };
-  struct Neighbour {
-    double apart_by;  ///< lower bound on the distance from any pad of the run's grasps
-    double top_height;
-    detail::Bounds table, grasp;  ///< envelopes in the table frame and the run's grasp frame
-    std::size_t index;
-  };
   struct NearestMemo {
     std::size_t row = SIZE_MAX;
     double yaw = kNaN;
@@ -315,12 +329,14 @@ ObjectRanking rank(const Scene& scene, std::vector<GraspHypothesis>& hypotheses,
     std::array<std::array<ScoredPad, kScoredPads>, 2> scored{};  // per finger, the last pads scored
     std::array<std::size_t, 2> scored_next{0, 0};
     std::size_t lead = 0;  // the finger scored first
-    std::vector<Candidate> near_objects;
-    std::vector<SegmentCandidate> near_segments;
+    RunScratch& scratch = run_scratch();
+    std::vector<Candidate>& near_objects = scratch.near_objects;
+    std::vector<SegmentCandidate>& near_segments = scratch.near_segments;
     near_objects.reserve(n);
     // The run's object's neighbours in by_gap order, with what the per-pad search reads of them
     // side by side (the search visits several per pad).
-    std::vector<Neighbour> neighbours;
+    std::vector<Neighbour>& neighbours = scratch.neighbours;
+    neighbours.clear();
     if (!reference && runs[run] < runs[run + 1]) {
       const std::size_t row = rows[runs[run]];  // one object per run
       neighbours.reserve(by_gap[row].size());

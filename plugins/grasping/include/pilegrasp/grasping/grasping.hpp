@@ -27,11 +27,16 @@ std::vector<GraspHypothesis> sample_parallel_lines(const DetectedObject& object,
                                                    const ParallelLinesOptions& options);
 
 /// The opening the pads' placement needs: the grasp's width plus `approach_clearance` each side.
-double opening_width(const GraspHypothesis& grasp, const GripperDescription& gripper);
+/// (Inline: the ranker asks it of every hypothesis twice.)
+inline double opening_width(const GraspHypothesis& grasp, const GripperDescription& gripper) {
+  return grasp.width_m + 2 * gripper.approach_clearance;
+}
 
 /// min_stroke <= width and opening_width <= max_stroke: the paper's 85 mm test, with the pads'
 /// clearance (fingers that cannot open clear of the contacts land on the object's rim).
-bool within_stroke(const GraspHypothesis& grasp, const GripperDescription& gripper);
+inline bool within_stroke(const GraspHypothesis& grasp, const GripperDescription& gripper) {
+  return opening_width(grasp, gripper) <= gripper.max_stroke && grasp.width_m >= gripper.min_stroke;
+}
 
 /// Rejects (with reason "stroke: ...") every not-yet-rejected hypothesis outside the stroke.
 /// Returns the number it rejected.
