@@ -339,10 +339,15 @@ ObjectRanking rank(const Scene& scene, std::vector<GraspHypothesis>& hypotheses,
     neighbours.clear();
     if (!reference && runs[run] < runs[run + 1]) {
       const std::size_t row = rows[runs[run]];  // one object per run
+      // An object no higher than the lowest finger bottom of the run is passed over by every
+      // pad of it (score_pad's height test), so it is left out here once.
+      double lowest_bottom = INFINITY;
+      for (std::size_t h = runs[run]; h < runs[run + 1]; ++h) lowest_bottom = std::min(lowest_bottom, hypotheses[h].approach_height_m);
       neighbours.reserve(by_gap[row].size());
       for (const std::size_t j : by_gap[row])
-        neighbours.push_back({shapes.gap[row][j] - reach - kBoundSlack, shapes.shapes[j].top_height, shapes.shapes[j].bounds,
-                              frame->shapes[j].all, j});
+        if (!(shapes.shapes[j].top_height <= lowest_bottom))
+          neighbours.push_back({shapes.gap[row][j] - reach - kBoundSlack, shapes.shapes[j].top_height, shapes.shapes[j].bounds,
+                                frame->shapes[j].all, j});
     }
     // One pad's search (the non-reference path): lowers `best` to min(best, the pad's score).
     const auto score_pad = [&](const std::array<Eigen::Vector2d, 4>& corners, const detail::Bounds& pad_bounds,

@@ -12,11 +12,15 @@
 #include <CGAL/Simple_cartesian.h>
 
 #include <array>
+#include <cstddef>
 #include <cstdint>
 #include <map>
 #include <memory>
 #include <optional>
 #include <span>
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 namespace pilegrasp::grasping::detail {
 
@@ -100,18 +104,44 @@ struct GraspFrame {
   }
 };
 
+#if defined(__SSE2__)
+/// std::max(a, b) on both lanes, NaN and signed zeros included: maxpd(x, y) is x > y ? x : y,
+/// and std::max(a, b) is b > a ? b : a.
+[[gnu::always_inline]] inline __m128d max_as_std(__m128d a, __m128d b) { return _mm_max_pd(b, a); }
+#endif
+
 /// Squared envelope gap (Bounds::gap without its square root: the hot loops compare squares).
+/// (x and y side by side in SSE2 lanes, the same operations as the scalar form, so the same
+/// bits: the envelope tests are the ranker's largest cost.)
 [[gnu::always_inline]] inline double gap2(const Bounds& a, const Bounds& b) {
+#if defined(__SSE2__)
+  static_assert(offsetof(Bounds, ymin) == offsetof(Bounds, xmin) + sizeof(double) &&
+                offsetof(Bounds, ymax) == offsetof(Bounds, xmax) + sizeof(double));
+  const __m128d a_min = _mm_loadu_pd(&a.xmin), a_max = _mm_loadu_pd(&a.xmax);
+  const __m128d b_min = _mm_loadu_pd(&b.xmin), b_max = _mm_loadu_pd(&b.xmax);
+  __m128d d = max_as_std(_mm_setzero_pd(), max_as_std(_mm_sub_pd(a_min, b_max), _mm_sub_pd(b_min, a_max)));
+  d = _mm_mul_pd(d, d);
+  return _mm_cvtsd_f64(d) + _mm_cvtsd_f64(_mm_unpackhi_pd(d, d));
+#else
   const double dx = std::max(0.0, std::max(a.xmin - b.xmax, b.xmin - a.xmax));
   const double dy = std::max(0.0, std::max(a.ymin - b.ymax, b.ymin - a.ymax));
   return dx * dx + dy * dy;
+#endif
 }
 
 /// Squared distance from a point to an envelope (0 inside): a lower bound for anything in it.
 [[gnu::always_inline]] inline double point_gap2(const Eigen::Vector2d& p, const Bounds& b) {
+#if defined(__SSE2__)
+  const __m128d q = _mm_loadu_pd(p.data());
+  const __m128d d_lo = _mm_sub_pd(_mm_loadu_pd(&b.xmin), q), d_hi = _mm_sub_pd(q, _mm_loadu_pd(&b.xmax));
+  __m128d d = max_as_std(_mm_setzero_pd(), max_as_std(d_lo, d_hi));
+  d = _mm_mul_pd(d, d);
+  return _mm_cvtsd_f64(d) + _mm_cvtsd_f64(_mm_unpackhi_pd(d, d));
+#else
   const double dx = std::max(0.0, std::max(b.xmin - p.x(), p.x() - b.xmax));
   const double dy = std::max(0.0, std::max(b.ymin - p.y(), p.y() - b.ymax));
   return dx * dx + dy * dy;
+#endif
 }
 
 /// A pad footprint in both frames: corners as from pad_corners(), their table-frame envelope,
