@@ -167,7 +167,7 @@ int apply_finger_collision_filter(const Scene& scene, std::vector<GraspHypothesi
       for (const std::size_t j : candidates[row]) {
         const detail::ObjectShape& object = shapes.shapes[j];
         if (!(object.top_height > bottom_z)) continue;  // the pad passes above it
-        if (detail::Bounds::gap(footprint.table, object.bounds) > 0) continue;
+        if (detail::gap2(footprint.table, object.bounds) > 0) continue;
         const detail::ObjectShape* material = &object;
         const detail::ObjectSegments* segments = &geometry->segments()[j];
         if (j == row && cores) {

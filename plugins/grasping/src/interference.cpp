@@ -66,15 +66,15 @@ PadQuery make_pad_query(const std::array<Eigen::Vector2d, 4>& corners, const Gra
 /// beat it (gap >= best + kBoundSlack).
 struct Best {
   double value = 0, prune2 = 0;
-  bool prunes_all = false;
   /// The boundary segment that gave `value`, when one did.
   std::size_t object = SIZE_MAX, segment = 0;
   explicit Best(double v) { set(v); }
   void set(double v) {
     value = v;
     const double t = v + kBoundSlack;
-    prunes_all = !(t > 0);
-    prune2 = t * t;
+    // With t <= 0 (or NaN) every gap prunes: squared gaps are >= 0 (gap2 and point_gap2 never
+    // give NaN), so a threshold of 0 says so without a second branch per test.
+    prune2 = t > 0 ? t * t : 0.0;
   }
   void lower(double d, std::size_t j, std::size_t k) {
     if (d < value) {
@@ -83,7 +83,7 @@ struct Best {
       segment = k;
     }
   }
-  [[nodiscard]] bool pruned(double squared_gap) const { return prunes_all || squared_gap >= prune2; }
+  [[nodiscard]] bool pruned(double squared_gap) const { return squared_gap >= prune2; }
 };
 
 /// Lowers `best` to the distance between the pad and boundary segment `k` of an object it does
@@ -152,7 +152,8 @@ VertexDepth vertex_depth(const PadQuery& pad, const ShapeFrame& shape, const Obj
       if (gap2(box, shape.chunks[c]) > 0) continue;
       for (std::size_t k = object.first[c]; k < object.first[c + 1]; ++k) {
         const Eigen::Vector2d& v = shape.starts[k];  // every ring vertex starts one segment
-        if (v.x() < box.xmin || v.x() > box.xmax || v.y() < box.ymin || v.y() > box.ymax) continue;
+        // (One branch, not four: whether a vertex lies in the pad is not predictable.)
+        if ((v.x() < box.xmin) | (v.x() > box.xmax) | (v.y() < box.ymin) | (v.y() > box.ymax)) continue;
         out.inside = true;
         const double margin = std::min({v.x() - box.xmin, box.xmax - v.x(), v.y() - box.ymin, box.ymax - v.y()});
         out.deep_inside = out.deep_inside || margin > kBoundSlack;

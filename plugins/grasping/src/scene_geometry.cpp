@@ -269,7 +269,7 @@ PadFootprint pad_footprint(const std::array<Eigen::Vector2d, 4>& corners, double
 bool pad_overlaps(const Geos& geos, const PadFootprint& pad, const ObjectShape& shape, const ObjectSegments& segments,
                   std::array<std::int8_t, 4>* corner_in_material) {
   if (corner_in_material) corner_in_material->fill(-1);
-  if (Bounds::gap(pad.table, shape.bounds) > 0) return false;
+  if (gap2(pad.table, shape.bounds) > 0) return false;
   constexpr double slack2 = kBoundSlack * kBoundSlack;
   const Bounds& box = pad.local;
   const Bounds inner{box.xmin + kBoundSlack, box.ymin + kBoundSlack, box.xmax - kBoundSlack, box.ymax - kBoundSlack};
