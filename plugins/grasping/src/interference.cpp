@@ -56,8 +56,7 @@ PadQuery make_pad_query(const std::array<Eigen::Vector2d, 4>& corners, const Gra
   for (std::size_t k = 0; k < 4; ++k) {
     const std::size_t l = (k + 1) % 4;
     q.sides[k] = Kernel::Segment_2(Kernel::Point_2(corners[k].x(), corners[k].y()), Kernel::Point_2(corners[l].x(), corners[l].y()));
-    q.side_local[k] = {std::min(local[k].x(), local[l].x()), std::min(local[k].y(), local[l].y()),
-                       std::max(local[k].x(), local[l].x()), std::max(local[k].y(), local[l].y())};
+    q.side_local[k] = detail::segment_bounds(local[k], local[l]);
   }
   return q;
 }
@@ -153,7 +152,7 @@ VertexDepth vertex_depth(const PadQuery& pad, const ShapeFrame& shape, const Obj
       for (std::size_t k = object.first[c]; k < object.first[c + 1]; ++k) {
         const Eigen::Vector2d& v = shape.starts[k];  // every ring vertex starts one segment
         // (One branch, not four: whether a vertex lies in the pad is not predictable.)
-        if ((v.x() < box.xmin) | (v.x() > box.xmax) | (v.y() < box.ymin) | (v.y() > box.ymax)) continue;
+        if (!detail::in_box(v, box)) continue;
         out.inside = true;
         const double margin = std::min({v.x() - box.xmin, box.xmax - v.x(), v.y() - box.ymin, box.ymax - v.y()});
         out.deep_inside = out.deep_inside || margin > kBoundSlack;
@@ -372,7 +371,7 @@ ObjectRanking rank(const Scene& scene, std::vector<GraspHypothesis>& hypotheses,
       near_objects.clear();
       for (const Neighbour& o : neighbours) {
         const std::size_t j = o.index;
-        if (o.apart_by > 0 && o.apart_by >= pad_best.value) break;
+        if ((o.apart_by > 0) & (o.apart_by >= pad_best.value)) break;
         if (!(o.top_height > bottom_z)) continue;
         // A positive table-frame gap is exact (envelopes from the same coordinates), so only
         // table_gap == 0 can mean an overlap; a grasp-frame gap within the slack may be rounding.
@@ -380,7 +379,7 @@ ObjectRanking rank(const Scene& scene, std::vector<GraspHypothesis>& hypotheses,
         // grasp-frame gap alone prunes most neighbours: the larger gap prunes whenever it does.)
         const double grasp_gap2 = gap2(query.local, o.grasp);
         const bool grasp_apart = grasp_gap2 > kBoundSlack * kBoundSlack;
-        if (grasp_apart && pad_best.pruned(grasp_gap2)) continue;
+        if (grasp_apart & pad_best.pruned(grasp_gap2)) continue;  // (one branch: neither is predictable)
         const double table_gap2 = gap2(pad_bounds, o.table);
         const double larger = std::max(table_gap2, grasp_gap2);
         const bool may_overlap = !(table_gap2 > 0 || grasp_apart);

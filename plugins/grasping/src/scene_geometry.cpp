@@ -17,7 +17,14 @@ namespace pilegrasp::grasping::detail {
 
 namespace {
 Bounds merge(const Bounds& a, const Bounds& b) {
+#if defined(__SSE2__)
+  Bounds out;  // std::min / std::max per lane (segment_bounds)
+  _mm_storeu_pd(&out.xmin, _mm_min_pd(_mm_loadu_pd(&b.xmin), _mm_loadu_pd(&a.xmin)));
+  _mm_storeu_pd(&out.xmax, max_as_std(_mm_loadu_pd(&a.xmax), _mm_loadu_pd(&b.xmax)));
+  return out;
+#else
   return {std::min(a.xmin, b.xmin), std::min(a.ymin, b.ymin), std::max(a.xmax, b.xmax), std::max(a.ymax, b.ymax)};
+#endif
 }
 }  // namespace
 
@@ -119,7 +126,7 @@ ObjectSegments object_segments(const ObjectShape& shape, int grid_cells) {
       const Eigen::Vector2d& a = chunk.vertices[k];
       const Eigen::Vector2d& b = chunk.vertices[k + 1];
       out.segments.emplace_back(Kernel::Point_2(a.x(), a.y()), Kernel::Point_2(b.x(), b.y()));
-      out.boxes.push_back({std::min(a.x(), b.x()), std::min(a.y(), b.y()), std::max(a.x(), b.x()), std::max(a.y(), b.y())});
+      out.boxes.push_back(segment_bounds(a, b));
     }
   }
   out.first.push_back(out.segments.size());
@@ -192,8 +199,7 @@ ShapeFrameExtent append_shape_frame(const ObjectShape& shape, GraspFrame& f) {
     Eigen::Vector2d prev = f.local(chunk.vertices.front());
     for (std::size_t k = 1; k < chunk.vertices.size(); ++k) {
       const Eigen::Vector2d next = f.local(chunk.vertices[k]);
-      bounds.push_back({std::min(prev.x(), next.x()), std::min(prev.y(), next.y()), std::max(prev.x(), next.x()),
-                        std::max(prev.y(), next.y())});
+      bounds.push_back(segment_bounds(prev, next));
       f.starts.push_back(prev);
       prev = next;
     }
@@ -296,7 +302,7 @@ bool pad_overlaps(const Geos& geos, const PadFootprint& pad, const ObjectShape& 
     for (std::size_t k = segments.first[c]; k < segments.first[c + 1]; ++k) {
       if (gap2(pad.table, segments.boxes[k]) > 0) continue;
       const Eigen::Vector2d a = local(segments.segments[k].source()), b = local(segments.segments[k].target());
-      const Bounds sb{std::min(a.x(), b.x()), std::min(a.y(), b.y()), std::max(a.x(), b.x()), std::max(a.y(), b.y())};
+      const Bounds sb = segment_bounds(a, b);
       if (gap2(box, sb) > slack2) continue;
       // A vertex deeper than the slack inside the pad: they overlap (GEOS agrees; rounding
       // moves the rotated vertex by ~1e-16 m). Every ring vertex starts a segment, and a vertex

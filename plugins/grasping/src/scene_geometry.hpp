@@ -144,6 +144,31 @@ struct GraspFrame {
 #endif
 }
 
+/// Whether p lies in the box, edges included (NaN coordinates count as inside, as the four
+/// comparisons `p.x() < xmin || ...` written out would say): one branch for the caller.
+[[gnu::always_inline]] inline bool in_box(const Eigen::Vector2d& p, const Bounds& b) {
+#if defined(__SSE2__)
+  const __m128d q = _mm_loadu_pd(p.data());
+  return _mm_movemask_pd(_mm_or_pd(_mm_cmplt_pd(q, _mm_loadu_pd(&b.xmin)), _mm_cmpgt_pd(q, _mm_loadu_pd(&b.xmax)))) == 0;
+#else
+  return !((p.x() < b.xmin) | (p.x() > b.xmax) | (p.y() < b.ymin) | (p.y() > b.ymax));
+#endif
+}
+
+/// The envelope of segment a-b: {min(a, b), max(a, b)} per coordinate, as std::min and std::max
+/// give them (minpd(x, y) is x < y ? x : y, std::min(a, b) is b < a ? b : a).
+[[gnu::always_inline]] inline Bounds segment_bounds(const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+#if defined(__SSE2__)
+  const __m128d va = _mm_loadu_pd(a.data()), vb = _mm_loadu_pd(b.data());
+  Bounds out;
+  _mm_storeu_pd(&out.xmin, _mm_min_pd(vb, va));
+  _mm_storeu_pd(&out.xmax, max_as_std(va, vb));
+  return out;
+#else
+  return {std::min(a.x(), b.x()), std::min(a.y(), b.y()), std::max(a.x(), b.x()), std::max(a.y(), b.y())};
+#endif
+}
+
 /// A pad footprint in both frames: corners as from pad_corners(), their table-frame envelope,
 /// and corners and envelope in the grasp frame of its direction (where the pad is its envelope).
 struct PadFootprint {
