@@ -316,18 +316,38 @@ ObjectRanking rank(const Scene& scene, std::vector<GraspHypothesis>& hypotheses,
   // contour four times gives three pairs) put the same pad at the same place. Its search from the
   // bound `before` ended at `after` = min(before, s), s its own score; from any bound b <= before,
   // min(b, s) = min(b, after), so the search is not repeated.
-  struct ScoredPad {
-    double x = kNaN, y = kNaN;  ///< the contact's position (with the run's direction, the pad's corners)
-    double before = 0, after = 0;
-  };
+  // (Field by field, so that the search compares two pads per SSE2 instruction.)
   constexpr std::size_t kScoredPads = 8;  // per finger: one line's pairs are consecutive
+  struct ScoredPads {
+    /// The contacts' positions (with the run's direction, the pads' corners); NaN: no pad.
+    alignas(16) std::array<double, kScoredPads> x, y;
+    alignas(16) std::array<double, kScoredPads> before, after;
+    std::size_t next = 0;
+    ScoredPads() { x.fill(kNaN), y.fill(kNaN), before.fill(0), after.fill(0); }
+    /// The first pad (in slot order) at (cx, cy) whose `before` is >= bound, kScoredPads when none.
+    [[nodiscard]] std::size_t find(double cx, double cy, double bound) const {
+#if defined(__SSE2__)
+      const __m128d vx = _mm_set1_pd(cx), vy = _mm_set1_pd(cy), vb = _mm_set1_pd(bound);
+      for (std::size_t i = 0; i < kScoredPads; i += 2) {
+        const __m128d hit = _mm_and_pd(_mm_and_pd(_mm_cmpeq_pd(_mm_load_pd(&x[i]), vx), _mm_cmpeq_pd(_mm_load_pd(&y[i]), vy)),
+                                       _mm_cmple_pd(vb, _mm_load_pd(&before[i])));
+        const int mask = _mm_movemask_pd(hit);
+        if (mask != 0) return i + ((mask & 1) ? 0 : 1);
+      }
+      return kScoredPads;
+#else
+      for (std::size_t i = 0; i < kScoredPads; ++i)
+        if (x[i] == cx && y[i] == cy && bound <= before[i]) return i;
+      return kScoredPads;
+#endif
+    }
+  };
   // Hypothesis scores, for every in-stroke hypothesis whatever later filters said: the
   // global score must see colliding grasps too (the paper defines negative scores).
   const auto score_run = [&](std::size_t run) {
     const GraspFrame* frame = run_frames[run];
     std::array<NearestMemo, 2> memos;  // per finger
-    std::array<std::array<ScoredPad, kScoredPads>, 2> scored{};  // per finger, the last pads scored
-    std::array<std::size_t, 2> scored_next{0, 0};
+    std::array<ScoredPads, 2> scored;  // per finger, the last pads scored
     std::size_t lead = 0;  // the finger scored first
     RunScratch& scratch = run_scratch();
     std::vector<Candidate>& near_objects = scratch.near_objects;
@@ -502,16 +522,17 @@ ObjectRanking rank(const Scene& scene, std::vector<GraspHypothesis>& hypotheses,
           continue;
         }
         const Eigen::Vector3d& contact = g.contacts[finger].position;
-        const auto same_pad = [&](const ScoredPad& p) { return p.x == contact.x() && p.y == contact.y() && best <= p.before; };
-        const auto& recent = scored[finger];
-        if (const auto hit = std::find_if(recent.begin(), recent.end(), same_pad); hit != recent.end()) {
-          best = std::min(best, hit->after);
+        ScoredPads& recent = scored[finger];
+        if (const std::size_t hit = recent.find(contact.x(), contact.y(), best); hit < kScoredPads) {
+          best = std::min(best, recent.after[hit]);
           continue;
         }
-        ScoredPad& record = scored[finger][scored_next[finger]++ % kScoredPads];
-        record = {contact.x(), contact.y(), best, best};
+        const std::size_t slot = recent.next++ % kScoredPads;
+        recent.x[slot] = contact.x();
+        recent.y[slot] = contact.y();
+        recent.before[slot] = best;
         score_pad(corners, pad_bounds, finger, g, row, best);
-        record.after = best;
+        recent.after[slot] = best;
       }
       if (best < after_first) lead = 1 - lead;
       g.interference_score = best;

@@ -50,7 +50,9 @@ void build_material_grid(ObjectSegments& out, const Bounds& bounds, int grid_cel
   grid.cells.assign(nx * static_cast<std::size_t>(grid.ny), kUnknown);
   // Cells a segment inflated by kGridSlack touches are left to CGAL (the slack is ~1e8 times
   // the rounding of a cell index, so no touched cell is missed).
-  const auto clamp_index = [](double f, int n) { return std::clamp(static_cast<int>(std::floor(f)), 0, n - 1); };
+  // Truncation instead of std::floor (a libm call in the baseline build): they differ only
+  // below 0, where both clamp to 0.
+  const auto clamp_index = [](double f, int n) { return std::clamp(static_cast<int>(f), 0, n - 1); };
   for (std::size_t k = 0; k < out.boxes.size(); ++k) {
     const Bounds& b = out.boxes[k];
     const int ix0 = clamp_index((b.xmin - kGridSlack - grid.x0) * grid.inverse_cell, grid.nx);
@@ -149,7 +151,7 @@ bool in_material(const ObjectSegments& shape, const Kernel::Point_2& p) {
   if (grid.nx > 0) {
     const double fx = (p.x() - grid.x0) * grid.inverse_cell, fy = (p.y() - grid.y0) * grid.inverse_cell;
     // Outside the grid (which covers every ring's envelope) a point is outside every ring.
-    if (!(fx >= 0 && fy >= 0 && fx < grid.nx && fy < grid.ny)) return false;
+    if (!((fx >= 0) & (fy >= 0) & (fx < grid.nx) & (fy < grid.ny))) return false;
     const std::int8_t known = grid.cells[static_cast<std::size_t>(static_cast<int>(fy)) * static_cast<std::size_t>(grid.nx) +
                                          static_cast<std::size_t>(static_cast<int>(fx))];
     if (known >= 0) return known == 1;
@@ -267,7 +269,7 @@ PadFootprint pad_footprint(const std::array<Eigen::Vector2d, 4>& corners, double
   p.table = Bounds::of(corners);
   p.c = c;
   p.s = s;
-  for (std::size_t k = 0; k < 4; ++k) p.corners_local[k] = {corners[k].x() * c + corners[k].y() * s, -corners[k].x() * s + corners[k].y() * c};
+  for (std::size_t k = 0; k < 4; ++k) p.corners_local[k] = rotate_into(corners[k].x(), corners[k].y(), c, s);
   p.local = Bounds::of(p.corners_local);
   return p;
 }
@@ -280,7 +282,7 @@ bool pad_overlaps(const Geos& geos, const PadFootprint& pad, const ObjectShape& 
   const Bounds& box = pad.local;
   const Bounds inner{box.xmin + kBoundSlack, box.ymin + kBoundSlack, box.xmax - kBoundSlack, box.ymax - kBoundSlack};
   const auto local = [&](const Kernel::Point_2& p) {
-    return Eigen::Vector2d(p.x() * pad.c + p.y() * pad.s, -p.x() * pad.s + p.y() * pad.c);
+    return rotate_into(p.x(), p.y(), pad.c, pad.s);
   };
   // Boundary segments whose envelope comes within the slack of the pad: only these can meet it.
   // Culled by table-frame envelopes (exact: disjoint envelopes cannot touch), then by the

@@ -75,6 +75,25 @@ inline constexpr double kGridSlack = 1e-9;
 /// point is in its material when it lies inside an odd number of rings). CGAL point-in-polygon.
 bool in_material(const ObjectSegments& shape, const Kernel::Point_2& p);
 
+#if defined(__SSE2__)
+/// std::max(a, b) on both lanes, NaN and signed zeros included: maxpd(x, y) is x > y ? x : y,
+/// and std::max(a, b) is b > a ? b : a.
+[[gnu::always_inline]] inline __m128d max_as_std(__m128d a, __m128d b) { return _mm_max_pd(b, a); }
+#endif
+
+/// (x, y) in the frame whose x axis is (c, s): {x c + y s, -x s + y c}, both lanes at once with
+/// the same products and sums (x (-s) is -(x s) exactly).
+[[gnu::always_inline]] inline Eigen::Vector2d rotate_into(double x, double y, double c, double s) {
+#if defined(__SSE2__)
+  const __m128d r = _mm_add_pd(_mm_mul_pd(_mm_set1_pd(x), _mm_set_pd(-s, c)), _mm_mul_pd(_mm_set1_pd(y), _mm_set_pd(c, s)));
+  Eigen::Vector2d out;
+  _mm_storeu_pd(out.data(), r);
+  return out;
+#else
+  return {x * c + y * s, -x * s + y * c};
+#endif
+}
+
 /// One shape's envelopes in a grasp direction's frame (x along the closing direction), where a
 /// pad is exactly its envelope, so envelope gaps are tight lower bounds (rotation keeps distances).
 /// Views of the frame's own storage (GraspFrame keeps every shape's envelopes in two buffers,
@@ -99,16 +118,8 @@ struct GraspFrame {
   std::vector<ShapeFrame> shapes;  ///< scene order
   std::vector<Bounds> bounds;      ///< storage of the shapes' chunks, segments and groups
   std::vector<Eigen::Vector2d> starts;  ///< storage of the shapes' starts
-  [[nodiscard]] Eigen::Vector2d local(const Eigen::Vector2d& p) const {
-    return {p.x() * c + p.y() * s, -p.x() * s + p.y() * c};
-  }
+  [[nodiscard]] Eigen::Vector2d local(const Eigen::Vector2d& p) const { return rotate_into(p.x(), p.y(), c, s); }
 };
-
-#if defined(__SSE2__)
-/// std::max(a, b) on both lanes, NaN and signed zeros included: maxpd(x, y) is x > y ? x : y,
-/// and std::max(a, b) is b > a ? b : a.
-[[gnu::always_inline]] inline __m128d max_as_std(__m128d a, __m128d b) { return _mm_max_pd(b, a); }
-#endif
 
 /// Squared envelope gap (Bounds::gap without its square root: the hot loops compare squares).
 /// (x and y side by side in SSE2 lanes, the same operations as the scalar form, so the same
