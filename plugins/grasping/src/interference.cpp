@@ -207,15 +207,25 @@ double penetration_depth(const PadQuery& pad, const std::array<Eigen::Vector2d, 
     const Kernel::Point_2 p(corners[corner].x(), corners[corner].y());
     const Eigen::Vector2d& local = pad.corners_local[corner];
     double nearest2 = std::min(bound2, vertex_bound2);
+    // The chunk whose envelope is nearest first: its segments usually hold the nearest one, and
+    // the bound they give prunes the other chunks (in index order they came as they lay).
+    std::size_t first_chunk = 0;
+    double first_gap2 = INFINITY;
+    for (std::size_t c = 0; c < shape.chunks.size(); ++c) {
+      const double g2 = point_gap2(local, shape.chunks[c]);
+      if (g2 < first_gap2) first_gap2 = g2, first_chunk = c;
+    }
+    const auto visit_chunk = [&](std::size_t c) {
+      for (std::size_t k = object.first[c]; k < object.first[c + 1]; ++k)
+        if (!(point_gap2(local, shape.segments[k]) > nearest2))
+          nearest2 = std::min(nearest2, CGAL::squared_distance(p, object.segments[k]));
+    };
+    if (nearest2 > known2 && !(first_gap2 > nearest2)) visit_chunk(first_chunk);
     for (std::size_t group = 0; group < shape.groups.size() && nearest2 > known2; ++group) {
       if (point_gap2(local, shape.groups[group]) > nearest2) continue;
       const auto [c_begin, c_end] = chunks_of(shape, group);
-      for (std::size_t c = c_begin; c < c_end && nearest2 > known2; ++c) {
-        if (point_gap2(local, shape.chunks[c]) > nearest2) continue;
-        for (std::size_t k = object.first[c]; k < object.first[c + 1]; ++k)
-          if (!(point_gap2(local, shape.segments[k]) > nearest2))
-            nearest2 = std::min(nearest2, CGAL::squared_distance(p, object.segments[k]));
-      }
+      for (std::size_t c = c_begin; c < c_end && nearest2 > known2; ++c)
+        if (c != first_chunk && !(point_gap2(local, shape.chunks[c]) > nearest2)) visit_chunk(c);
     }
     if (nearest2 > known2) depth = std::max(depth, std::sqrt(nearest2));
   }
