@@ -13,6 +13,7 @@
 #include <charconv>
 #include <system_error>
 #include <numbers>
+#include <initializer_list>
 #include <string>
 #include <string_view>
 
@@ -27,6 +28,16 @@ std::string fixed(double v, int precision) {
 }
 
 std::string metres(double v) { return fixed(v, 4); }
+
+/// The pieces joined with one allocation (a chain of + allocates at each step).
+std::string joined(std::initializer_list<std::string_view> pieces) {
+  std::size_t length = 0;
+  for (const std::string_view p : pieces) length += p.size();
+  std::string out;
+  out.reserve(length);
+  for (const std::string_view p : pieces) out += p;
+  return out;
+}
 
 std::string degrees(double rad) { return fixed(rad * 180.0 / std::numbers::pi, 1); }
 
@@ -91,15 +102,16 @@ char* detail::write_fixed(char* out, double v, int precision) {
 
 int apply_stroke_filter(const GripperDescription& gripper, std::vector<GraspHypothesis>& hypotheses) {
   const std::string max_text = metres(gripper.max_stroke) + " m";
+  const std::string min_text = metres(gripper.min_stroke) + " m";
+  const std::string clearance_text = metres(gripper.approach_clearance);
   return detail::reject_in_runs(hypotheses, [&](const GraspHypothesis& g, std::size_t) -> std::string {
-    if (g.width_m > gripper.max_stroke) return "stroke: width " + metres(g.width_m) + " m exceeds max_stroke " + max_text;
+    if (g.width_m > gripper.max_stroke) return joined({"stroke: width ", metres(g.width_m), " m exceeds max_stroke ", max_text});
     // The pads would stop short of their placement and land on the object's own rim
     // (measured: the tape roll grasped across its outer diameter).
     if (opening_width(g, gripper) > gripper.max_stroke)
-      return "stroke: width " + metres(g.width_m) + " m plus approach_clearance " + metres(gripper.approach_clearance) +
-             " m each side exceeds max_stroke " + max_text;
-    if (g.width_m < gripper.min_stroke)
-      return "stroke: width " + metres(g.width_m) + " m is below min_stroke " + metres(gripper.min_stroke) + " m";
+      return joined({"stroke: width ", metres(g.width_m), " m plus approach_clearance ", clearance_text,
+                     " m each side exceeds max_stroke ", max_text});
+    if (g.width_m < gripper.min_stroke) return joined({"stroke: width ", metres(g.width_m), " m is below min_stroke ", min_text});
     return {};
   });
 }
