@@ -153,7 +153,7 @@ int apply_finger_collision_filter(const Scene& scene, std::vector<GraspHypothesi
   const detail::Geos& geos = geometry->geos();
   const detail::SceneShapes& shapes = geometry->shapes();
   const double reach = detail::pad_reach(scene.gripper);
-  // The own-object test's material is the polygon eroded by the tolerance (GEOS round buffer):
+  // The own-object test's material is the polygon eroded by the tolerance (own_object_core):
   // see the reference path. Without a tolerance it is the polygon itself.
   const detail::SceneGeometry::Cores* cores =
       options.include_own_object && own_tolerance > 0 ? &geometry->cores(own_tolerance) : nullptr;
@@ -203,7 +203,7 @@ int detail::apply_finger_collision_filter_reference(const Scene& scene, std::vec
   // `reach` of the contact, so farther objects need no GEOS query.
   const double own_tolerance = checked_own_tolerance(options);
   // The grasped object's own material, for the own-object test: its polygon eroded by the
-  // tolerance (GEOS round buffer), so that contour detail shallower than the tolerance (the
+  // tolerance (own_object_core: GEOS, mitred joins), so that contour detail shallower than the tolerance (the
   // segmentation's staircase along straight sides, mask noise) does not count as a bulge the
   // pad lands on, while real bulges (a disc's rim beside an off-centre chord, a ring's wall)
   // still do. Empty when the object is thinner than twice the tolerance.
@@ -213,7 +213,7 @@ int detail::apply_finger_collision_filter_reference(const Scene& scene, std::vec
     for (std::size_t i = 0; i < shapes.shapes.size(); ++i) {
       const GEOSGeometry* full = shapes.shapes[i].polygon.get();
       if (own_tolerance > 0) {
-        own_core[i] = geos.own(GEOSBuffer_r(geos.handle(), full, -own_tolerance, 8), "GEOSBuffer");
+        own_core[i] = detail::own_object_core(geos, full, own_tolerance);
         const char empty = GEOSisEmpty_r(geos.handle(), own_core[i].get());
         if (empty == 2) geos.fail("GEOSisEmpty");
         if (empty) continue;

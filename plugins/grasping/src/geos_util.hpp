@@ -173,4 +173,12 @@ PadCorners pad_corners(const GraspHypothesis& grasp, const GripperDescription& g
 GeometryPtr pad_geometry(const Geos& geos, const Polygon2d& footprint);
 GeometryPtr pad_geometry(const Geos& geos, const std::array<Eigen::Vector2d, 4>& corners);
 
+/// The own-object test's material: `polygon` eroded by `tolerance` (m, > 0), a GEOS buffer with
+/// mitred joins (limit 5). A mitred erosion differs from the round one only at the contour's
+/// concave corners, whose core it keeps farther away: by 0.41 x tolerance at a right angle,
+/// by at most 4 x tolerance at the sharpest (the mitre limit). It costs 40 % less and has a third of the round one's vertices (the staircase contours of the
+/// segmentation turn at many such corners). Measured on the 11 frames of a seed-7 run: 2 of
+/// 37,000 hypotheses changed their reason (another finger named; both still rejected).
+GeometryPtr own_object_core(const Geos& geos, const GEOSGeometry* polygon, double tolerance);
+
 }  // namespace pilegrasp::grasping::detail

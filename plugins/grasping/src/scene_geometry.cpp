@@ -457,7 +457,7 @@ const SceneGeometry::Cores& SceneGeometry::cores(double tolerance) {
   for_each_block(n, [&](std::size_t i) {
     const Geos& geos = *contexts_[i];
     const ObjectShape& full = shapes_.shapes[i];
-    GeometryPtr core = geos.own(GEOSBuffer_r(geos.handle(), full.polygon.get(), -tolerance, 8), "GEOSBuffer");
+    GeometryPtr core = own_object_core(geos, full.polygon.get(), tolerance);
     const char empty = GEOSisEmpty_r(geos.handle(), core.get());
     if (empty == 2) geos.fail("GEOSisEmpty");
     if (empty) return;

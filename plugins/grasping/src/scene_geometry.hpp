@@ -262,7 +262,7 @@ class SceneGeometry {
   /// not build); throws std::logic_error otherwise.
   [[nodiscard]] const GraspFrame& built_frame(double yaw) const;
 
-  /// Every object's polygon eroded by `tolerance` (GEOS round buffer), for the own-object test.
+  /// Every object's polygon eroded by `tolerance` (own_object_core), for the own-object test.
   /// The erosions run in parallel, each on its object's context.
   struct Cores {
     std::vector<std::optional<ObjectShape>> shapes;  ///< nullopt: nothing deeper than the tolerance

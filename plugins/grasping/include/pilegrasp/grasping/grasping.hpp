@@ -57,7 +57,7 @@ struct FingerCollisionOptions {
   /// Off by default: the paper tests against neighbouring objects only.
   bool include_own_object = false;
   /// m. The own-object test ignores the grasped object's material within this distance of
-  /// its contour (the polygon is eroded by it): contour detail from the segmentation (a
+  /// its contour (the polygon is eroded by it, GEOS buffer with mitred joins): contour detail from the segmentation (a
   /// straight side traced as a staircase of a few mm) is not a bulge a pad lands on. 1 mm
   /// by default: 2-3 mm let the pads of a tape roll's off-centre chords land on its wall.
   double own_object_tolerance = 0.001;
