@@ -18,3 +18,7 @@ endif()
 
 # The planner's reuse of unchanged objects' hypotheses (change detection), with stand-in plugins.
 pilegrasp_add_test(test_planner_reuse SOURCES test_planner_reuse.cpp LIBS pilegrasp_grasping TIMEOUT 60)
+
+# The grasping library's SSE2 envelope helpers against their scalar formulas (a private header:
+# header-only helpers, nothing of the library's own code is linked but its include paths).
+pilegrasp_add_test(test_envelope_lanes SOURCES test_envelope_lanes.cpp LIBS pilegrasp_grasping TBB::tbb TIMEOUT 60)
