@@ -184,19 +184,23 @@ double penetration_depth(const PadQuery& pad, const std::array<Eigen::Vector2d, 
                          const std::array<std::int8_t, 4>& corner_in_material) {
   double depth = vertices.depth;
   const bool vertex_inside = vertices.inside;
-  std::array<bool, 4> inside{};
-  int n_inside = 0;
-  for (std::size_t corner = 0; corner < 4; ++corner)
-    n_inside += inside[corner] = corner_in_material[corner] >= 0
-                                     ? corner_in_material[corner] == 1
-                                     : in_material(object, Kernel::Point_2(corners[corner].x(), corners[corner].y()));
+  const auto corner_inside = [&](std::size_t corner) {
+    return corner_in_material[corner] >= 0 ? corner_in_material[corner] == 1
+                                           : in_material(object, Kernel::Point_2(corners[corner].x(), corners[corner].y()));
+  };
   // The pad meets the object's material; with a corner outside it or a boundary vertex inside
   // it, the boundary passes through the pad, so no corner is farther from it than the pad's
-  // diagonal: a first bound on each corner's search (with a margin for rounding).
+  // diagonal: a first bound on each corner's search (with a margin for rounding). With a vertex
+  // inside, that holds whatever the corners are, so a corner's side is asked only when its
+  // search could raise the depth (below); otherwise every corner's side is needed for the bound.
+  std::array<std::int8_t, 4> inside{-1, -1, -1, -1};  // -1: not asked yet
+  int n_inside = 0;
+  if (!vertex_inside)
+    for (std::size_t corner = 0; corner < 4; ++corner) n_inside += inside[corner] = corner_inside(corner) ? 1 : 0;
   const double diagonal2 = (corners[0] - corners[2]).squaredNorm() * (1 + 1e-9) + kBoundSlack;
   const double bound2 = n_inside < 4 || vertex_inside ? diagonal2 : INFINITY;
   for (std::size_t corner = 0; corner < 4; ++corner) {
-    if (!inside[corner]) continue;
+    if (inside[corner] == 0) continue;
     // A corner nearer the boundary than the depth found so far (or than `floor`, the caller's
     // known penetration) cannot raise the maximum: its search stops there, and a vertex of the
     // boundary that near it (the same margin for rounding) skips the search.
@@ -204,6 +208,7 @@ double penetration_depth(const PadQuery& pad, const std::array<Eigen::Vector2d, 
     const double known2 = known * known;
     const double vertex_bound2 = vertices.corner_vertex2[corner] * (1 + 1e-9) + kBoundSlack;
     if (!(vertex_bound2 > known2)) continue;
+    if (inside[corner] < 0 && !corner_inside(corner)) continue;
     const Kernel::Point_2 p(corners[corner].x(), corners[corner].y());
     const Eigen::Vector2d& local = pad.corners_local[corner];
     double nearest2 = std::min(bound2, vertex_bound2);
