@@ -338,7 +338,12 @@ ObjectRanking rank(const Scene& scene, std::vector<GraspHypothesis>& hypotheses,
     alignas(16) std::array<double, kScoredPads> x, y;
     alignas(16) std::array<double, kScoredPads> before, after;
     std::size_t next = 0;
-    ScoredPads() { x.fill(kNaN), y.fill(kNaN), before.fill(0), after.fill(0); }
+    ScoredPads() {
+      x.fill(kNaN);
+      y.fill(kNaN);
+      before.fill(0);
+      after.fill(0);
+    }
     /// The first pad (in slot order) at (cx, cy) whose `before` is >= bound, kScoredPads when none.
     [[nodiscard]] std::size_t find(double cx, double cy, double bound) const {
 #if defined(__SSE2__)

@@ -89,25 +89,12 @@ int reject_in_runs(std::vector<GraspHypothesis>& hypotheses, const MakeRun& make
   return std::accumulate(rejected_in_block.begin(), rejected_in_block.end(), 0);
 }
 
-/// The same without per-run state: test(g, h), in the same fixed blocks (no runs to find, so
-/// a hypothesis's object and direction are not read).
+/// The same without per-run state: test(g, h).
 template <class Test>
 int reject_in_runs(std::vector<GraspHypothesis>& hypotheses, const Test& test) {
-  const std::size_t n = hypotheses.size();
-  const std::size_t n_blocks = (n + kHypothesisBlock - 1) / kHypothesisBlock;
-  std::vector<int> rejected_in_block(n_blocks, 0);
-  for_each_block(n_blocks, [&](std::size_t b) {
-    const std::size_t end = std::min(n, (b + 1) * kHypothesisBlock);
-    for (std::size_t h = b * kHypothesisBlock; h < end; ++h) {
-      GraspHypothesis& g = hypotheses[h];
-      if (g.rejected()) continue;
-      std::string reason = test(g, h);
-      if (reason.empty()) continue;
-      g.rejected_reason = std::move(reason);
-      ++rejected_in_block[b];
-    }
-  });
-  return std::accumulate(rejected_in_block.begin(), rejected_in_block.end(), 0);
+  return reject_in_runs(
+      hypotheses, [](const GraspHypothesis&) { return 0; },
+      [&](const GraspHypothesis& g, std::size_t h, int) { return test(g, h); });
 }
 
 /// cos and sin of a run's direction: every hypothesis of a run has the same yaw, bit for bit

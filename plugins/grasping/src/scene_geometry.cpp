@@ -18,8 +18,8 @@ namespace pilegrasp::grasping::detail {
 namespace {
 Bounds merge(const Bounds& a, const Bounds& b) {
 #if defined(__SSE2__)
-  Bounds out;  // std::min / std::max per lane (segment_bounds)
-  _mm_storeu_pd(&out.xmin, _mm_min_pd(_mm_loadu_pd(&b.xmin), _mm_loadu_pd(&a.xmin)));
+  Bounds out;
+  _mm_storeu_pd(&out.xmin, min_as_std(_mm_loadu_pd(&a.xmin), _mm_loadu_pd(&b.xmin)));
   _mm_storeu_pd(&out.xmax, max_as_std(_mm_loadu_pd(&a.xmax), _mm_loadu_pd(&b.xmax)));
   return out;
 #else

@@ -76,9 +76,11 @@ inline constexpr double kGridSlack = 1e-9;
 bool in_material(const ObjectSegments& shape, const Kernel::Point_2& p);
 
 #if defined(__SSE2__)
-/// std::max(a, b) on both lanes, NaN and signed zeros included: maxpd(x, y) is x > y ? x : y,
-/// and std::max(a, b) is b > a ? b : a.
+/// std::max(a, b) and std::min(a, b) on both lanes, NaN and signed zeros included: maxpd(x, y)
+/// is x > y ? x : y, std::max(a, b) is b > a ? b : a; minpd(x, y) is x < y ? x : y,
+/// std::min(a, b) is b < a ? b : a.
 [[gnu::always_inline]] inline __m128d max_as_std(__m128d a, __m128d b) { return _mm_max_pd(b, a); }
+[[gnu::always_inline]] inline __m128d min_as_std(__m128d a, __m128d b) { return _mm_min_pd(b, a); }
 #endif
 
 /// (x, y) in the frame whose x axis is (c, s): {x c + y s, -x s + y c}, both lanes at once with
@@ -167,12 +169,12 @@ struct GraspFrame {
 }
 
 /// The envelope of segment a-b: {min(a, b), max(a, b)} per coordinate, as std::min and std::max
-/// give them (minpd(x, y) is x < y ? x : y, std::min(a, b) is b < a ? b : a).
+/// give them.
 [[gnu::always_inline]] inline Bounds segment_bounds(const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
 #if defined(__SSE2__)
   const __m128d va = _mm_loadu_pd(a.data()), vb = _mm_loadu_pd(b.data());
   Bounds out;
-  _mm_storeu_pd(&out.xmin, _mm_min_pd(vb, va));
+  _mm_storeu_pd(&out.xmin, min_as_std(va, vb));
   _mm_storeu_pd(&out.xmax, max_as_std(va, vb));
   return out;
 #else
