@@ -3,6 +3,7 @@
 #include "scene_geometry.hpp"
 
 #include <CGAL/squared_distance_2.h>
+#include <tbb/enumerable_thread_specific.h>
 
 #include <pilegrasp/grasping/grasping.hpp>
 #include <pilegrasp/grasping/reference.hpp>
@@ -12,6 +13,7 @@
 #include <cmath>
 #include <map>
 #include <numeric>
+#include <optional>
 #include <string>
 
 namespace pilegrasp::grasping {
@@ -310,17 +312,27 @@ ObjectRanking rank(const Scene& scene, std::vector<GraspHypothesis>& hypotheses,
       height_known[row] = true;
     }
   }
-  // Blocks of work: runs of one object and direction (detail::direction_runs), whose grasp
-  // frame is built here, before the threads read it. A run's warm start (the memo) starts afresh,
-  // so each score depends on its run only, whatever thread computes it.
+  // Blocks of work: runs of one object and direction (detail::direction_runs). A run's warm
+  // start (the memo) starts afresh, so each score depends on its run only, whatever thread
+  // computes it. Each thread builds its own copy of a direction's grasp frame when it first needs
+  // it: a frame is the same bits whoever builds it, and one built by another thread is read from
+  // that core's cache (built once in a parallel pass before the runs, on 2 cores the frames cost
+  // 1.4 times their one-thread time and the runs' first reads of them another 90 us; the copies
+  // took the stage 1.89-1.92 -> 1.77 ms). The price: each thread that scores runs builds the
+  // frames of their directions (all of them, as a thread's runs span objects), about 1 M
+  // instructions per thread for an 11-object pile, which a machine with many cores pays on each.
   const std::vector<std::size_t> runs = detail::direction_runs(hypotheses);
-  std::vector<const GraspFrame*> run_frames(runs.size() - 1, nullptr);
+  std::vector<double> directions;              // distinct yaws, in order of first appearance
+  std::vector<std::size_t> run_direction;      // [run]: index into directions
   if (!reference) {
-    std::vector<double> yaws;
-    for (std::size_t r = 0; r + 1 < runs.size(); ++r) yaws.push_back(hypotheses[runs[r]].yaw_rad);
-    geometry->build_frames(yaws);
-    for (std::size_t r = 0; r + 1 < runs.size(); ++r) run_frames[r] = &geometry->built_frame(yaws[r]);
+    for (std::size_t r = 0; r + 1 < runs.size(); ++r) {
+      const double yaw = hypotheses[runs[r]].yaw_rad;
+      const auto known = std::find(directions.begin(), directions.end(), yaw);  // (bit for bit, as same_run)
+      run_direction.push_back(static_cast<std::size_t>(known - directions.begin()));
+      if (known == directions.end()) directions.push_back(yaw);
+    }
   }
+  tbb::enumerable_thread_specific<std::vector<std::optional<GraspFrame>>> thread_frames;
 
   struct NearestMemo {
     std::size_t row = SIZE_MAX;
@@ -365,7 +377,14 @@ ObjectRanking rank(const Scene& scene, std::vector<GraspHypothesis>& hypotheses,
   // Hypothesis scores, for every in-stroke hypothesis whatever later filters said: the
   // global score must see colliding grasps too (the paper defines negative scores).
   const auto score_run = [&](std::size_t run) {
-    const GraspFrame* frame = run_frames[run];
+    const GraspFrame* frame = nullptr;
+    if (!reference) {
+      std::vector<std::optional<GraspFrame>>& mine = thread_frames.local();
+      if (mine.empty()) mine.resize(directions.size());
+      std::optional<GraspFrame>& built = mine[run_direction[run]];
+      if (!built) built.emplace(geometry->frame(directions[run_direction[run]]));
+      frame = &*built;
+    }
     std::array<NearestMemo, 2> memos;  // per finger
     std::array<ScoredPads, 2> scored;  // per finger, the last pads scored
     std::size_t lead = 0;  // the finger scored first

@@ -427,23 +427,10 @@ bool SceneGeometry::built_from(const Scene& scene) const {
   return true;
 }
 
-void SceneGeometry::build_frames(const std::vector<double>& yaws) {
-  std::vector<double> missing;
-  for (const double yaw : yaws)
-    if (!frames_.count(yaw) && std::find(missing.begin(), missing.end(), yaw) == missing.end()) missing.push_back(yaw);
-  std::vector<GraspFrame> built(missing.size());
-  for_each_block(missing.size(), [&](std::size_t k) {
-    GraspFrame f = rotation(missing[k]);
-    fill_frame(f, shapes_.shapes);
-    built[k] = std::move(f);
-  });
-  for (std::size_t k = 0; k < missing.size(); ++k) frames_.emplace(missing[k], std::move(built[k]));
-}
-
-const GraspFrame& SceneGeometry::built_frame(double yaw) const {
-  const auto it = frames_.find(yaw);
-  if (it == frames_.end()) throw std::logic_error("scene geometry: the frame of a direction was not built before use");
-  return it->second;
+GraspFrame SceneGeometry::frame(double yaw) const {
+  GraspFrame f = rotation(yaw);
+  fill_frame(f, shapes_.shapes);
+  return f;
 }
 
 const SceneGeometry::Cores& SceneGeometry::cores(double tolerance) {

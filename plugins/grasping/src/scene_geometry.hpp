@@ -244,7 +244,7 @@ std::vector<std::size_t> object_rows(const SceneShapes& shapes, const std::vecto
   return rows;
 }
 
-/// Every object's shape and segments, and (lazily) grasp frames and eroded cores, of one scene.
+/// Every object's shape and segments, its grasp frames on demand and (lazily) eroded cores, of one scene.
 class SceneGeometry {
  public:
   /// Builds every object's shape and segments in parallel, each object on its own GEOS context;
@@ -257,12 +257,9 @@ class SceneGeometry {
   [[nodiscard]] const Geos& geos() const { return geos_; }
   [[nodiscard]] const SceneShapes& shapes() const { return shapes_; }
   [[nodiscard]] const std::vector<ObjectSegments>& segments() const { return segments_; }
-  /// Builds the envelopes of every object in the frame of each direction of `yaws` (x along the
-  /// closing direction), those not built yet, in parallel.
-  void build_frames(const std::vector<double>& yaws);
-  /// The frame of a direction build_frames has built (for readers on several threads, which must
-  /// not build); throws std::logic_error otherwise.
-  [[nodiscard]] const GraspFrame& built_frame(double yaw) const;
+  /// The envelopes of every object in the frame of direction `yaw` (x along the closing
+  /// direction). Reads the shapes only, so several threads may build frames at once.
+  [[nodiscard]] GraspFrame frame(double yaw) const;
 
   /// Every object's polygon eroded by `tolerance` (own_object_core), for the own-object test.
   /// The erosions run in parallel, each on its object's context.
@@ -290,7 +287,6 @@ class SceneGeometry {
   std::vector<std::unique_ptr<Geos>> contexts_;
   SceneShapes shapes_;
   std::vector<ObjectSegments> segments_;
-  std::map<double, GraspFrame> frames_;
   std::map<double, Cores> cores_;
 };
 
