@@ -22,3 +22,8 @@ pilegrasp_add_test(test_planner_reuse SOURCES test_planner_reuse.cpp LIBS pilegr
 # The grasping library's SSE2 envelope helpers against their scalar formulas (a private header:
 # header-only helpers, nothing of the library's own code is linked but its include paths).
 pilegrasp_add_test(test_envelope_lanes SOURCES test_envelope_lanes.cpp LIBS pilegrasp_grasping TBB::tbb TIMEOUT 60)
+
+# detail::clearly_valid (the shortcut past GEOSisValid) against GEOS itself (the private
+# geos_util.hpp header's deleters call GEOS directly).
+find_package(GEOS 3.10 REQUIRED)
+pilegrasp_add_test(test_clearly_valid SOURCES test_clearly_valid.cpp LIBS pilegrasp_grasping GEOS::geos_c TIMEOUT 60)

@@ -2,6 +2,11 @@
 
 #include <pilegrasp/status.hpp>
 
+#include <CGAL/Polygon_2_algorithms.h>
+#include <CGAL/Simple_cartesian.h>
+#include <CGAL/squared_distance_2.h>
+#include <CGAL/intersections.h>
+
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
@@ -100,6 +105,75 @@ bool Geos::ring_is_ccw(const Polygon2d& ring) const {
   return ccw != 0;
 }
 
+bool Geos::is_valid(const GEOSGeometry* g) const {
+  const char valid = GEOSisValid_r(handle_, g);
+  if (valid == 2) fail("GEOSisValid");
+  return valid != 0;
+}
+
+bool clearly_valid(const Polygon2d& outer, const std::vector<Polygon2d>& holes) {
+  using Kernel = CGAL::Simple_cartesian<double>;
+  // (1e-9 m)^2: distances between these edges are computed to ~1e-16 m, so an intersection
+  // (distance 0) never shows as this far apart; contour detail is millimetres.
+  constexpr double kApart = 1e-9, kApart2 = kApart * kApart;
+  struct Edge {
+    Kernel::Segment_2 segment;
+    double xmin, ymin, xmax, ymax;
+    std::size_t ring, index, ring_size;
+  };
+  std::vector<Edge> edges;
+  std::vector<std::vector<Kernel::Point_2>> rings;
+  const auto add_ring = [&](const Polygon2d& r) {
+    const std::size_t n = open_size(r);
+    if (n < 3) return false;
+    auto& points = rings.emplace_back();
+    points.reserve(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      const Eigen::Vector2d& a = r[i];
+      const Eigen::Vector2d& b = r[(i + 1) % n];
+      if (!std::isfinite(a.x()) || !std::isfinite(a.y()) || a == b) return false;
+      points.emplace_back(a.x(), a.y());
+      edges.push_back({Kernel::Segment_2(Kernel::Point_2(a.x(), a.y()), Kernel::Point_2(b.x(), b.y())), std::min(a.x(), b.x()),
+                       std::min(a.y(), b.y()), std::max(a.x(), b.x()), std::max(a.y(), b.y()), rings.size() - 1, i, n});
+    }
+    return true;
+  };
+  if (!add_ring(outer)) return false;
+  for (const Polygon2d& hole : holes)
+    if (!add_ring(hole)) return false;
+  // Every pair of edges whose envelopes come within kApart, by a sweep over x.
+  std::vector<std::size_t> order(edges.size());
+  for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return edges[a].xmin < edges[b].xmin; });
+  for (std::size_t p = 0; p < order.size(); ++p) {
+    const Edge& e = edges[order[p]];
+    for (std::size_t q = p + 1; q < order.size(); ++q) {
+      const Edge& f = edges[order[q]];
+      if (f.xmin > e.xmax + kApart) break;
+      if (f.ymin > e.ymax + kApart || e.ymin > f.ymax + kApart) continue;
+      const bool e_then_f = e.ring == f.ring && (e.index + 1) % e.ring_size == f.index;
+      const bool f_then_e = e.ring == f.ring && (f.index + 1) % f.ring_size == e.index;
+      if (e_then_f || f_then_e) {
+        // Neighbours meet only at their shared vertex unless one folds back along the other.
+        const Kernel::Point_2& far_e = e_then_f ? e.segment.source() : e.segment.target();
+        const Kernel::Point_2& far_f = e_then_f ? f.segment.target() : f.segment.source();
+        if (CGAL::squared_distance(far_f, e.segment) <= kApart2 || CGAL::squared_distance(far_e, f.segment) <= kApart2)
+          return false;
+      } else if (CGAL::do_intersect(e.segment, f.segment) || CGAL::squared_distance(e.segment, f.segment) <= kApart2) {
+        return false;
+      }
+    }
+  }
+  // Disjoint rings: a hole is inside the shell (or another hole) with any of its vertices.
+  for (std::size_t h = 1; h < rings.size(); ++h) {
+    const Kernel::Point_2& p = rings[h].front();
+    if (CGAL::bounded_side_2(rings[0].begin(), rings[0].end(), p, Kernel()) != CGAL::ON_BOUNDED_SIDE) return false;
+    for (std::size_t g = 1; g < rings.size(); ++g)
+      if (g != h && CGAL::bounded_side_2(rings[g].begin(), rings[g].end(), p, Kernel()) != CGAL::ON_UNBOUNDED_SIDE) return false;
+  }
+  return true;
+}
+
 double Geos::distance(const GEOSGeometry* a, const GEOSGeometry* b) const {
   double d = 0;
   if (!GEOSDistance_r(handle_, a, b, &d)) fail("GEOSDistance");
@@ -142,9 +216,7 @@ ObjectShape make_object_shape(const Geos& geos, const DetectedObject& object) {
   shape.top_height = object.top_height_m;
   const std::string where = "object " + std::to_string(object.id);
   shape.polygon = geos.polygon(object.polygon_m, object.holes_m, where);
-  const char valid = GEOSisValid_r(geos.handle(), shape.polygon.get());
-  if (valid == 2) geos.fail("GEOSisValid");
-  if (!valid) {
+  if (!clearly_valid(object.polygon_m, object.holes_m) && !geos.is_valid(shape.polygon.get())) {
     // Contours traced from masks can touch themselves; repair rather than mis-answer.
     shape.polygon = geos.own(GEOSMakeValid_r(geos.handle(), shape.polygon.get()), "GEOSMakeValid");
   }

@@ -56,6 +56,8 @@ class Geos {
   bool intersects(const GEOSPreparedGeometry* a, const GEOSGeometry* b) const;
   bool contains(const GEOSPreparedGeometry* a, const GEOSGeometry* b) const;
   double area(const GEOSGeometry* g) const;
+  /// GEOSisValid.
+  bool is_valid(const GEOSGeometry* g) const;
 
   [[noreturn]] void fail(const char* operation) const;
 
@@ -112,6 +114,16 @@ struct ObjectShape {
 };
 
 ObjectShape make_object_shape(const Geos& geos, const DetectedObject& object);
+
+/// A test of a polygon's validity (outer ring and holes, open or closed, finite) that says yes
+/// only where GEOSisValid would: every ring has at least 3 vertices and no two equal consecutive
+/// ones; no two edges come within 1e-9 m of each other, except neighbours in a ring at their
+/// shared vertex, whose far ends stay that far off the other edge (no fold back); each hole's
+/// first vertex lies inside the outer ring and outside the other holes. The rings are then
+/// simple and disjoint, the holes inside the shell and not nested, so the interior is connected.
+/// "No" means "ask GEOS". (CGAL predicates, an envelope sweep; GEOSisValid costs about 1,200
+/// instructions a vertex on segmented contours, 2.4 % of a plan's grasp stages.)
+bool clearly_valid(const Polygon2d& outer, const std::vector<Polygon2d>& holes);
 /// The same from a polygon that is valid already (e.g. a GEOS buffer's result).
 ObjectShape shape_of_valid_polygon(const Geos& geos, int id, double top_height, GeometryPtr polygon);
 
