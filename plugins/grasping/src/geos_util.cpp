@@ -9,6 +9,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numeric>
 #include <stdexcept>
 
 namespace pilegrasp::grasping::detail {
@@ -118,7 +119,7 @@ bool clearly_valid(const Polygon2d& outer, const std::vector<Polygon2d>& holes) 
   constexpr double kApart = 1e-9, kApart2 = kApart * kApart;
   struct Edge {
     Kernel::Segment_2 segment;
-    double xmin, ymin, xmax, ymax;
+    Bounds box;
     std::size_t ring, index, ring_size;
   };
   std::vector<Edge> edges;
@@ -133,8 +134,9 @@ bool clearly_valid(const Polygon2d& outer, const std::vector<Polygon2d>& holes) 
       const Eigen::Vector2d& b = r[(i + 1) % n];
       if (!std::isfinite(a.x()) || !std::isfinite(a.y()) || a == b) return false;
       points.emplace_back(a.x(), a.y());
-      edges.push_back({Kernel::Segment_2(Kernel::Point_2(a.x(), a.y()), Kernel::Point_2(b.x(), b.y())), std::min(a.x(), b.x()),
-                       std::min(a.y(), b.y()), std::max(a.x(), b.x()), std::max(a.y(), b.y()), rings.size() - 1, i, n});
+      edges.push_back({Kernel::Segment_2(Kernel::Point_2(a.x(), a.y()), Kernel::Point_2(b.x(), b.y())),
+                       Bounds{std::min(a.x(), b.x()), std::min(a.y(), b.y()), std::max(a.x(), b.x()), std::max(a.y(), b.y())},
+                       rings.size() - 1, i, n});
     }
     return true;
   };
@@ -143,14 +145,14 @@ bool clearly_valid(const Polygon2d& outer, const std::vector<Polygon2d>& holes) 
     if (!add_ring(hole)) return false;
   // Every pair of edges whose envelopes come within kApart, by a sweep over x.
   std::vector<std::size_t> order(edges.size());
-  for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
-  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return edges[a].xmin < edges[b].xmin; });
+  std::iota(order.begin(), order.end(), std::size_t{0});
+  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return edges[a].box.xmin < edges[b].box.xmin; });
   for (std::size_t p = 0; p < order.size(); ++p) {
     const Edge& e = edges[order[p]];
     for (std::size_t q = p + 1; q < order.size(); ++q) {
       const Edge& f = edges[order[q]];
-      if (f.xmin > e.xmax + kApart) break;
-      if (f.ymin > e.ymax + kApart || e.ymin > f.ymax + kApart) continue;
+      if (f.box.xmin > e.box.xmax + kApart) break;
+      if (f.box.ymin > e.box.ymax + kApart || e.box.ymin > f.box.ymax + kApart) continue;
       const bool e_then_f = e.ring == f.ring && (e.index + 1) % e.ring_size == f.index;
       const bool f_then_e = e.ring == f.ring && (f.index + 1) % f.ring_size == e.index;
       if (e_then_f || f_then_e) {
