@@ -11,7 +11,6 @@
 #include <cmath>
 #include <exception>
 #include <mutex>
-#include <stdexcept>
 
 namespace pilegrasp::grasping::detail {
 
