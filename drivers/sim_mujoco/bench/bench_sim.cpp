@@ -7,9 +7,17 @@
 #include <pilegrasp/sim/sim_devices.hpp>
 #include <pilegrasp_perception/perception.hpp>
 
+#include <pthread.h>
+#include <sched.h>
+
 #include <algorithm>
+#include <array>
+#include <atomic>
+#include <chrono>
 #include <cmath>
 #include <map>
+#include <thread>
+#include <vector>
 
 namespace {
 
@@ -123,10 +131,58 @@ BENCHMARK(BM_ScriptedPick)->Arg(40)->Arg(200)->Unit(benchmark::kMillisecond)->It
 
 }  // namespace
 
+/// The round trip of a cache line between the first two CPUs this process may run on (ns,
+/// median of 9 batches of 2,000; NaN with fewer than two CPUs). It tells which of this machine's
+/// states a plan figure was measured in: the hypervisor places the two vCPUs on cores that share
+/// a last-level cache (measured 78-91 ns, grasp stages 2.86-2.89 ms) or on cores that do not
+/// (280-345 ns, grasp stages 3.38-3.42 ms), and the parallel stages pay every cross-core read.
+double core_to_core_round_trip_ns() {
+  cpu_set_t allowed;
+  CPU_ZERO(&allowed);
+  if (sched_getaffinity(0, sizeof allowed, &allowed) != 0 || CPU_COUNT(&allowed) < 2) return NAN;
+  std::array<int, 2> cpus{-1, -1};
+  for (int c = 0, found = 0; c < CPU_SETSIZE && found < 2; ++c)
+    if (CPU_ISSET(c, &allowed)) cpus[static_cast<std::size_t>(found++)] = c;
+  const auto pin = [](int cpu) {
+    cpu_set_t one;
+    CPU_ZERO(&one);
+    CPU_SET(cpu, &one);
+    pthread_setaffinity_np(pthread_self(), sizeof one, &one);
+  };
+  constexpr int kBatches = 9, kTrips = 2000;
+  alignas(64) std::atomic<int> ball{0};
+  std::vector<double> batches;
+  std::thread partner([&] {
+    pin(cpus[1]);
+    for (int i = 0; i < kBatches * kTrips; ++i) {
+      while (ball.load(std::memory_order_acquire) != 2 * i + 1) {
+      }
+      ball.store(2 * i + 2, std::memory_order_release);
+    }
+  });
+  std::thread server([&] {
+    pin(cpus[0]);
+    for (int b = 0; b < kBatches; ++b) {
+      const auto start = std::chrono::steady_clock::now();
+      for (int i = b * kTrips; i < (b + 1) * kTrips; ++i) {
+        ball.store(2 * i + 1, std::memory_order_release);
+        while (ball.load(std::memory_order_acquire) != 2 * i + 2) {
+        }
+      }
+      batches.push_back(std::chrono::duration<double, std::nano>(std::chrono::steady_clock::now() - start).count() / kTrips);
+    }
+  });
+  server.join();
+  partner.join();
+  std::nth_element(batches.begin(), batches.begin() + kBatches / 2, batches.end());
+  return batches[kBatches / 2];
+}
+
 /// The benchmark loop of the plan benchmarks: a fresh Planner per iteration (the first plan of
 /// a pile, nothing reused) on `frame`, the cell's inverse kinematics as the reachability check.
 /// Counters: the planner's own stage times averaged over the iterations (`grasp_stages_ms` =
-/// sample + filter + interference; each filter's own time), and the last plan's hypothesis and evaluation counts.
+/// sample + filter + interference; each filter's own time), the last plan's hypothesis and
+/// evaluation counts, and the cross-core round trip measured after them (`xcore_rtt_ns`).
 void plan_every_iteration(benchmark::State& state, Pipeline& pipeline, const Host& host, const RgbdFrame& frame,
                           const Cell& cell) {
   const auto reachable = [&](const Pose& p) { return cell.reachable(p); };
@@ -162,6 +218,8 @@ void plan_every_iteration(benchmark::State& state, Pipeline& pipeline, const Hos
   state.counters["hypotheses"] = hypotheses;
   state.counters["exact"] = exact;
   state.counters["early_exits"] = early;
+  // Right after the timed plans: the machine's state can change within minutes.
+  state.counters["xcore_rtt_ns"] = core_to_core_round_trip_ns();
 }
 
 /// Planner::plan on one rendered 11-object pile (the simulated Kinect's noisy frame), with the
