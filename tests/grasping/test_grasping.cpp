@@ -736,18 +736,82 @@ TEST_CASE("own-object test: a ragged contour of a straight-sided object is no bu
   };
   // The old behaviour: nothing survives.
   CHECK(survivors({.include_own_object = true, .own_object_tolerance = 0.0}) == 0);
-  // Ignoring material within 3 mm of the contour keeps chords across the strips. (The default
-  // is 1 mm: at 2-3 mm the pads of the tape roll's off-centre chords came down on its outer
-  // wall again in the precondition test; docs/results.md.)
+  // Letting the contour reach up to 3 mm into a pad keeps chords across the strips. (The
+  // default is 1 mm: with a 2-3 mm erosion, the earlier form of this tolerance, the pads of the
+  // tape roll's off-centre chords came down on its outer wall in the precondition test;
+  // docs/results.md.)
   CHECK(survivors({.include_own_object = true, .own_object_tolerance = 0.003}) > 0);
   CHECK(survivors({.include_own_object = true}) <= survivors({.include_own_object = true, .own_object_tolerance = 0.003}));
+}
+
+TEST_CASE("own-object test: the object must reach more than the tolerance into a pad, or bury a corner deeper") {
+  // A 40 mm square with a 5 mm tab on its left side (y in [0.025, 0.030]) sticking out to
+  // x = -(0.005 + depth). A 0-deg grasp along y = 0.02 has contact 1 at (0, 0.02), so pad 1
+  // covers x in [-0.020, -0.005] (5 mm clearance, 5 mm opening margin, 10 mm thick) and
+  // y in [0.009, 0.031] (22 mm wide): the tab reaches `depth` into it past its near side and
+  // ends 1 mm short of its +y side. Inset by the tolerance t, the pad keeps x <= -0.005 - t
+  // and y <= 0.031 - t: the tab meets it when depth > t (and t < 6 mm).
+  GripperDescription gripper;
+  gripper.approach_clearance = 0.005;
+  gripper.opening_margin = 0.005;
+  gripper.finger_thickness = 0.010;
+  gripper.finger_width = 0.022;
+  const auto with_tab = [](double depth, double y0 = 0.025, double y1 = 0.030) {
+    return Polygon2d{{0, 0}, {0.04, 0}, {0.04, 0.04}, {0, 0.04}, {0, y1}, {-0.005 - depth, y1}, {-0.005 - depth, y0}, {0, y0}};
+  };
+  GraspHypothesis grasp;
+  grasp.object_id = 1;
+  grasp.contacts[0] = {Eigen::Vector3d(0, 0.02, 0.03), Eigen::Vector3d(-1, 0, 0)};
+  grasp.contacts[1] = {Eigen::Vector3d(0.04, 0.02, 0.03), Eigen::Vector3d(1, 0, 0)};
+  grasp.width_m = 0.04;
+  grasp.yaw_rad = 0;
+  grasp.centre = Eigen::Vector3d(0.02, 0.02, 0.03);
+  grasp.approach_height_m = 0.03;
+  const auto verdict_on = [&](const Polygon2d& outline, double tolerance) {
+    Scene scene;
+    scene.gripper = gripper;
+    scene.objects.push_back(object(1, outline, 0.04));
+    const g::FingerCollisionOptions options{.include_own_object = true, .own_object_tolerance = tolerance};
+    std::vector<GraspHypothesis> fast{grasp}, reference{grasp};
+    g::apply_finger_collision_filter(scene, fast, options);
+    g::detail::apply_finger_collision_filter_reference(scene, reference, options);
+    g::detail::release_scene_geometry();
+    CHECK(fast[0].rejected_reason == reference[0].rejected_reason);
+    return fast[0].rejected_reason;
+  };
+  const auto verdicts = [&](double depth, double tolerance, double y0 = 0.025, double y1 = 0.030) {
+    return verdict_on(with_tab(depth, y0, y1), tolerance);
+  };
+  CHECK(verdicts(0.002, 0.0) == "finger_collision: finger 1 overlaps its own object 1");
+  CHECK(verdicts(0.002, 0.001) == "finger_collision: finger 1 overlaps its own object 1");
+  CHECK(verdicts(0.002, 0.003).empty());    // 2 mm in: within a 3 mm tolerance
+  CHECK(verdicts(0.0005, 0.001).empty());   // 0.5 mm in: within the default
+  CHECK(verdicts(0.015, 0.0055) == "finger_collision: finger 1 overlaps its own object 1");
+  CHECK(verdicts(0.015, 0.0065).empty());   // the tab ends 1 mm short of the pad's side: 6 mm short of the inset one
+  // A tab across the pad's middle (y in [0.016, 0.024]): an inset of 7.4 mm leaves the pad
+  // x in [-0.0126, -0.0124], y in [0.0164, 0.0236]; 7.6 mm, over half its 15 mm length, leaves nothing.
+  CHECK(verdicts(0.015, 0.0074, 0.016, 0.024) == "finger_collision: finger 1 overlaps its own object 1");
+  CHECK(verdicts(0.015, 0.0076, 0.016, 0.024).empty());
+
+  // An oblique side, x + y = 0.026 - 0.0012 sqrt(2), cuts off pad 1's corner (-0.005, 0.031)
+  // 1.2 mm inside the object (the distance to that side; the others are 8 mm or more away).
+  // The pad inset by 1 mm keeps its corner 1.41 mm along the diagonal, outside the object: the
+  // corner rule rejects it. With 1.5 mm both rules let it pass.
+  const double cut = 0.026 - 0.0012 * std::sqrt(2.0);
+  const Polygon2d oblique = {{0, 0}, {0.04, 0}, {0.04, 0.04}, {-0.015, 0.04}, {-0.015, cut + 0.015}, {0, cut}};
+  CHECK(verdict_on(oblique, 0.0) == "finger_collision: finger 1 overlaps its own object 1");
+  CHECK(verdict_on(oblique, 0.001) == "finger_collision: finger 1 overlaps its own object 1");
+  CHECK(verdict_on(oblique, 0.0015).empty());
+  // Beyond half a pad side only the corner rule is left: a corner 1.2 mm deep passes 7.6 mm.
+  CHECK(verdict_on(oblique, 0.0076).empty());
 }
 
 TEST_CASE("the tolerant own-object test still rejects pads on a real bulge") {
   // A 60 mm disc: chords near its rim put the pads' corners deep into the disc (the case the
   // own-object test exists for: off-centre chords across a disc or a roll's wall). A chord
-  // 25 mm off the centre puts the inner pad corner 5 mm into the disc (2 mm into the disc
-  // eroded by 3 mm); the friction cone filter drops the moderately off-centre ones anyway.
+  // 25 mm off the centre puts the inner pad corner 5 mm into the disc, so the disc reaches far
+  // more than the 1 mm tolerance into the pad; the friction cone filter drops the moderately
+  // off-centre ones anyway.
   Scene scene;
   scene.objects.push_back(object(1, circle(0, 0, 0.03, 64), 0.04));
   auto h = g::sample_parallel_lines(scene.objects[0], {});
@@ -1025,7 +1089,7 @@ TEST_CASE("the optimised finger-collision filter rejects what the straightforwar
   for (std::uint64_t seed = 1; seed <= 12; ++seed) piles.push_back(random_pile(seed));
   for (std::size_t p = 0; p < piles.size(); ++p) {
     for (const bool own : {false, true}) {
-      for (const double tolerance : {0.0, 0.001, 0.003}) {
+      for (const double tolerance : {0.0, 0.001, 0.003, 0.008}) {
         INFO("pile " << p << ", include_own_object " << own << ", own_object_tolerance " << tolerance);
         const g::FingerCollisionOptions options{.include_own_object = own, .own_object_tolerance = tolerance};
         auto fast = sample_all(piles[p]);

@@ -14,6 +14,7 @@
 #include <system_error>
 #include <numbers>
 #include <initializer_list>
+#include <optional>
 #include <string>
 #include <string_view>
 
@@ -120,13 +121,14 @@ detail::PadCorners detail::pad_corners(const GraspHypothesis& grasp, const Gripp
   return pad_corners(grasp, gripper, std::cos(grasp.yaw_rad), std::sin(grasp.yaw_rad));
 }
 
-detail::PadCorners detail::pad_corners(const GraspHypothesis& grasp, const GripperDescription& gripper, double c, double s) {
+detail::PadCorners detail::pad_corners(const GraspHypothesis& grasp, const GripperDescription& gripper, double c, double s,
+                                       double inset) {
   const Eigen::Vector2d d(c, s);
   const Eigen::Vector2d across(-d.y(), d.x());
-  const double half_w = 0.5 * gripper.finger_width;
-  const double near = gripper.approach_clearance;
+  const double half_w = 0.5 * gripper.finger_width - inset;
+  const double near = gripper.approach_clearance + inset;
   // Out to where the opened finger's outer face descends (opening_margin beyond the placement).
-  const double far = gripper.approach_clearance + gripper.opening_margin + gripper.finger_thickness;
+  const double far = gripper.approach_clearance + gripper.opening_margin + gripper.finger_thickness - inset;
   const Eigen::Vector2d c1 = grasp.contacts[0].position.head<2>();
   const Eigen::Vector2d c2 = grasp.contacts[1].position.head<2>();
   // Pad 1 lies behind contact 1 (towards -d), pad 2 beyond contact 2 (towards +d); both
@@ -135,6 +137,10 @@ detail::PadCorners detail::pad_corners(const GraspHypothesis& grasp, const Gripp
             c1 - far * d + half_w * across},
            {c2 + near * d - half_w * across, c2 + far * d - half_w * across, c2 + far * d + half_w * across,
             c2 + near * d + half_w * across}}};
+}
+
+bool detail::pad_inset_leaves_area(const GripperDescription& gripper, double inset) {
+  return inset < 0.5 * gripper.finger_width && inset < 0.5 * (gripper.opening_margin + gripper.finger_thickness);
 }
 
 FingerPads finger_pads(const GraspHypothesis& grasp, const GripperDescription& gripper) {
@@ -153,10 +159,9 @@ int apply_finger_collision_filter(const Scene& scene, std::vector<GraspHypothesi
   const detail::Geos& geos = geometry->geos();
   const detail::SceneShapes& shapes = geometry->shapes();
   const double reach = detail::pad_reach(scene.gripper);
-  // The own-object test's material is the polygon eroded by the tolerance (own_object_core):
-  // see the reference path. Without a tolerance it is the polygon itself.
-  const detail::SceneGeometry::Cores* cores =
-      options.include_own_object && own_tolerance > 0 ? &geometry->cores(own_tolerance) : nullptr;
+  // The own-object test: the pads inset by the tolerance, then the pads' corners (see the
+  // reference path); no inset pad is left of a tolerance of half a pad side or more.
+  const bool own_pads_exist = detail::pad_inset_leaves_area(scene.gripper, own_tolerance);
   // Per object, the objects a pad of its grasps can touch at all: a pad point is within
   // `reach` of the contact, so farther objects need no query.
   std::vector<std::vector<std::size_t>> candidates(shapes.shapes.size());
@@ -173,6 +178,7 @@ int apply_finger_collision_filter(const Scene& scene, std::vector<GraspHypothesi
     if (candidates[row].empty()) return {};
     const double c = direction.c, s = direction.s;
     const detail::PadCorners pads = detail::pad_corners(g, scene.gripper, c, s);
+    std::optional<detail::PadCorners> own_pads;  // built when a pad is first tested against its own object
     const double bottom_z = g.approach_height_m;
     for (int f = 0; f < 2; ++f) {
       const detail::PadFootprint footprint = detail::pad_footprint(pads[static_cast<std::size_t>(f)], c, s);
@@ -180,14 +186,18 @@ int apply_finger_collision_filter(const Scene& scene, std::vector<GraspHypothesi
         const detail::ObjectShape& object = shapes.shapes[j];
         if (!(object.top_height > bottom_z)) continue;  // the pad passes above it
         if (detail::gap2(footprint.table, object.bounds) > 0) continue;
-        const detail::ObjectShape* material = &object;
-        const detail::ObjectSegments* segments = &geometry->segments()[j];
-        if (j == row && cores) {
-          if (!cores->shapes[j]) continue;  // nothing of the object lies deeper than the tolerance
-          material = &*cores->shapes[j];
-          segments = &cores->segments[j];
+        const detail::ObjectSegments& segments = geometry->segments()[j];
+        if (j != row || own_tolerance == 0) {
+          if (detail::pad_overlaps(geos, footprint, object, segments)) return collision_reason(f, j == row, object.id);
+          continue;
         }
-        if (detail::pad_overlaps(geos, footprint, *material, *segments)) return collision_reason(f, j == row, object.id);
+        if (own_pads_exist) {
+          if (!own_pads) own_pads = detail::pad_corners(g, scene.gripper, c, s, own_tolerance);
+          const detail::PadFootprint own_footprint = detail::pad_footprint((*own_pads)[static_cast<std::size_t>(f)], c, s);
+          if (detail::pad_overlaps(geos, own_footprint, object, segments)) return collision_reason(f, true, object.id);
+        }
+        for (const Eigen::Vector2d& corner : pads[static_cast<std::size_t>(f)])
+          if (detail::deep_in_material(object, segments, corner, own_tolerance)) return collision_reason(f, true, object.id);
       }
     }
     return {};
@@ -202,25 +212,15 @@ int detail::apply_finger_collision_filter_reference(const Scene& scene, std::vec
   // Per object, the objects a pad of its grasps can touch at all: a pad point is within
   // `reach` of the contact, so farther objects need no GEOS query.
   const double own_tolerance = checked_own_tolerance(options);
-  // The grasped object's own material, for the own-object test: its polygon eroded by the
-  // tolerance (own_object_core: GEOS, mitred joins), so that contour detail shallower than the tolerance (the
-  // segmentation's staircase along straight sides, mask noise) does not count as a bulge the
-  // pad lands on, while real bulges (a disc's rim beside an off-centre chord, a ring's wall)
-  // still do. Empty when the object is thinner than twice the tolerance.
-  std::vector<detail::GeometryPtr> own_core(shapes.shapes.size());
-  std::vector<detail::PreparedPtr> own_core_prepared(shapes.shapes.size());
-  if (options.include_own_object) {
-    for (std::size_t i = 0; i < shapes.shapes.size(); ++i) {
-      const GEOSGeometry* full = shapes.shapes[i].polygon.get();
-      if (own_tolerance > 0) {
-        own_core[i] = detail::own_object_core(geos, full, own_tolerance);
-        const char empty = GEOSisEmpty_r(geos.handle(), own_core[i].get());
-        if (empty == 2) geos.fail("GEOSisEmpty");
-        if (empty) continue;
-        own_core_prepared[i] = geos.prepare(own_core[i].get());
-      }
-    }
-  }
+  // The own-object test with a tolerance t: the pad lands on the grasped object where the object
+  // reaches more than t into it (its polygon meets the pad with every side moved inwards by t) or
+  // where a corner of the pad lies in the object more than t from its contour (a side crossing
+  // the pad obliquely cuts off little more than a corner, which the inset pad misses). Contour
+  // detail shallower than t (the segmentation's staircase along straight sides, mask noise) is
+  // not a bulge the pad lands on, while real bulges (a disc's rim beside an off-centre chord, a
+  // ring's wall, an oblique side under a corner) are. No inset pad is left of a tolerance of
+  // half a pad side or more; the corners are still tested.
+  const bool own_pads_exist = detail::pad_inset_leaves_area(scene.gripper, own_tolerance);
   std::vector<std::vector<std::size_t>> candidates(shapes.shapes.size());
   for (std::size_t i = 0; i < shapes.shapes.size(); ++i)
     for (std::size_t j = 0; j < shapes.shapes.size(); ++j)
@@ -231,6 +231,8 @@ int detail::apply_finger_collision_filter_reference(const Scene& scene, std::vec
     const std::size_t row = shapes.row(g.object_id, "finger_collision", g.index_in_object);
     if (candidates[row].empty()) continue;
     const detail::PadCorners pads = detail::pad_corners(g, scene.gripper);
+    const detail::PadCorners own_pads =
+        detail::pad_corners(g, scene.gripper, std::cos(g.yaw_rad), std::sin(g.yaw_rad), own_tolerance);
     const double bottom_z = g.approach_height_m;
     for (int f = 0; f < 2 && !g.rejected(); ++f) {
       detail::GeometryPtr pad;  // built only when a bounding box says it may overlap
@@ -239,13 +241,24 @@ int detail::apply_finger_collision_filter_reference(const Scene& scene, std::vec
         const detail::ObjectShape& s = shapes.shapes[j];
         if (!(s.top_height > bottom_z)) continue;  // the pad passes above it
         if (detail::Bounds::gap(pad_bounds, s.bounds) > 0) continue;
-        const GEOSPreparedGeometry* material = s.prepared.get();
         if (j == row && own_tolerance > 0) {
-          material = own_core_prepared[j].get();
-          if (!material) continue;  // nothing of the object lies deeper than the tolerance
+          bool lands = false;
+          if (own_pads_exist) {
+            const detail::GeometryPtr own_pad = detail::pad_geometry(geos, own_pads[static_cast<std::size_t>(f)]);
+            lands = geos.intersects(s.prepared.get(), own_pad.get());
+          }
+          for (const Eigen::Vector2d& corner : pads[static_cast<std::size_t>(f)]) {
+            if (lands) break;
+            const detail::GeometryPtr point = geos.point(corner.x(), corner.y());
+            lands = geos.intersects(s.prepared.get(), point.get()) && !(geos.distance(s.prepared_boundary.get(), point.get()) < own_tolerance);
+          }
+          if (!lands) continue;
+          g.rejected_reason = collision_reason(f, true, s.id);
+          ++rejected;
+          break;
         }
         if (!pad) pad = detail::pad_geometry(geos, pads[static_cast<std::size_t>(f)]);
-        if (!geos.intersects(material, pad.get())) continue;
+        if (!geos.intersects(s.prepared.get(), pad.get())) continue;
         g.rejected_reason = collision_reason(f, j == row, s.id);
         ++rejected;
         break;

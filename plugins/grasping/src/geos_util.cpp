@@ -428,10 +428,4 @@ double PadDistance::signed_distance(const GEOSGeometry* pad, const std::array<Ei
   return -depth;
 }
 
-GeometryPtr own_object_core(const Geos& geos, const GEOSGeometry* polygon, double tolerance) {
-  constexpr double kMitreLimit = 5.0;  // GEOS's default
-  return geos.own(GEOSBufferWithStyle_r(geos.handle(), polygon, -tolerance, 8, GEOSBUF_CAP_ROUND, GEOSBUF_JOIN_MITRE, kMitreLimit),
-                  "GEOSBufferWithStyle");
-}
-
 }  // namespace pilegrasp::grasping::detail

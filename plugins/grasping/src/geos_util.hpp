@@ -179,18 +179,15 @@ class PadDistance {
 /// pad_corners(g, gripper)[f][k] == finger_pads(g, gripper).footprints[f][k].
 using PadCorners = std::array<std::array<Eigen::Vector2d, 4>, 2>;
 PadCorners pad_corners(const GraspHypothesis& grasp, const GripperDescription& gripper);
-/// The same with cos and sin of the grasp's yaw given (as std::cos / std::sin give them).
-PadCorners pad_corners(const GraspHypothesis& grasp, const GripperDescription& gripper, double c, double s);
+/// The same with cos and sin of the grasp's yaw given (as std::cos / std::sin give them), each
+/// pad's four sides moved inwards by `inset` (m; 0: the pads themselves, the same bits).
+PadCorners pad_corners(const GraspHypothesis& grasp, const GripperDescription& gripper, double c, double s,
+                       double inset = 0.0);
+/// Whether pads inset by `inset` (m) keep an area: inset below half of each pad side.
+bool pad_inset_leaves_area(const GripperDescription& gripper, double inset);
 
 GeometryPtr pad_geometry(const Geos& geos, const Polygon2d& footprint);
 GeometryPtr pad_geometry(const Geos& geos, const std::array<Eigen::Vector2d, 4>& corners);
 
-/// The own-object test's material: `polygon` eroded by `tolerance` (m, > 0), a GEOS buffer with
-/// mitred joins (limit 5). A mitred erosion differs from the round one only at the contour's
-/// concave corners, whose core it keeps farther away: by 0.41 x tolerance at a right angle,
-/// by at most 4 x tolerance at the sharpest (the mitre limit). It costs 40 % less and has a third of the round one's vertices (the staircase contours of the
-/// segmentation turn at many such corners). Measured on the 11 frames of a seed-7 run: 2 of
-/// 37,000 hypotheses changed their reason (another finger named; both still rejected).
-GeometryPtr own_object_core(const Geos& geos, const GEOSGeometry* polygon, double tolerance);
 
 }  // namespace pilegrasp::grasping::detail

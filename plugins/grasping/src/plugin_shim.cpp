@@ -62,8 +62,9 @@ class FingerCollisionFilter final : public pilegrasp::GraspFilter {
     return {ParamBuilder("include_own_object").boolean(false)
                 .doc("also reject pads landing on the grasped object's own material (non-convex shapes)"),
             ParamBuilder("own_object_tolerance").number(0.001).range(0.0, 0.05).unit("m")
-                .doc("the own-object test ignores material within this distance of the object's contour "
-                     "(segmentation staircase / noise, not a bulge)")};
+                .doc("the own-object test rejects a pad only where the object reaches more than this into it "
+                     "or buries a pad corner deeper than this (shallower contour detail is segmentation "
+                     "staircase / noise, not a bulge)")};
   }
 
  protected:

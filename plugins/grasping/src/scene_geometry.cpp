@@ -145,16 +145,22 @@ ObjectSegments object_segments(const ObjectShape& shape, int grid_cells) {
   return out;
 }
 
-bool in_material(const ObjectSegments& shape, const Kernel::Point_2& p) {
+namespace {
+/// The material grid's answer at p: 1 material, 0 outside, -1 not known there (ask the rings).
+std::int8_t grid_answer(const ObjectSegments& shape, const Kernel::Point_2& p) {
   const ObjectSegments::MaterialGrid& grid = shape.grid;
-  if (grid.nx > 0) {
-    const double fx = (p.x() - grid.x0) * grid.inverse_cell, fy = (p.y() - grid.y0) * grid.inverse_cell;
-    // Outside the grid (which covers every ring's envelope) a point is outside every ring.
-    if (!((fx >= 0) & (fy >= 0) & (fx < grid.nx) & (fy < grid.ny))) return false;
-    const std::int8_t known = grid.cells[static_cast<std::size_t>(static_cast<int>(fy)) * static_cast<std::size_t>(grid.nx) +
-                                         static_cast<std::size_t>(static_cast<int>(fx))];
-    if (known >= 0) return known == 1;
-  }
+  if (grid.nx == 0) return -1;
+  const double fx = (p.x() - grid.x0) * grid.inverse_cell, fy = (p.y() - grid.y0) * grid.inverse_cell;
+  // Outside the grid (which covers every ring's envelope) a point is outside every ring.
+  if (!((fx >= 0) & (fy >= 0) & (fx < grid.nx) & (fy < grid.ny))) return 0;
+  return grid.cells[static_cast<std::size_t>(static_cast<int>(fy)) * static_cast<std::size_t>(grid.nx) +
+                    static_cast<std::size_t>(static_cast<int>(fx))];
+}
+}  // namespace
+
+bool in_material(const ObjectSegments& shape, const Kernel::Point_2& p) {
+  const std::int8_t known = grid_answer(shape, p);
+  if (known >= 0) return known == 1;
   return in_material_by_rings(shape, p);
 }
 
@@ -390,6 +396,26 @@ bool polygons_within(const ObjectShape& a, const ObjectSegments& a_segments, con
   return in_material(a_segments, b_segments.rings[0][0]) || in_material(b_segments, a_segments.rings[0][0]);
 }
 
+bool deep_in_material(const ObjectShape& shape, const ObjectSegments& segments, const Eigen::Vector2d& p, double depth) {
+  const Kernel::Point_2 point(p.x(), p.y());
+  const double depth2 = depth * depth;
+  // Where the grid does not know the answer a boundary segment passes near: the nearness test
+  // first, which usually ends it, before the rings are asked.
+  const std::int8_t known = grid_answer(segments, point);
+  if (known == 0) return false;
+  for (std::size_t c = 0; c < shape.chunks.size(); ++c) {
+    if (c % kGroupChunks == 0 && point_gap2(p, segments.group_boxes[c / kGroupChunks]) >= depth2) {
+      c += kGroupChunks - 1;
+      continue;
+    }
+    if (point_gap2(p, shape.chunks[c].bounds) >= depth2) continue;
+    for (std::size_t k = segments.first[c]; k < segments.first[c + 1]; ++k)
+      if (!(point_gap2(p, segments.boxes[k]) >= depth2) && CGAL::squared_distance(point, segments.segments[k]) < depth2)
+        return false;
+  }
+  return known == 1 || in_material_by_rings(segments, point);
+}
+
 SceneGeometry::SceneGeometry(const Scene& scene) {
   const std::size_t n = scene.objects.size();
   key_.reserve(n);
@@ -430,27 +456,6 @@ GraspFrame SceneGeometry::frame(double yaw) const {
   GraspFrame f = rotation(yaw);
   fill_frame(f, shapes_.shapes);
   return f;
-}
-
-const SceneGeometry::Cores& SceneGeometry::cores(double tolerance) {
-  auto it = cores_.find(tolerance);
-  if (it != cores_.end()) return it->second;
-  Cores cores;
-  const std::size_t n = shapes_.shapes.size();
-  cores.shapes.resize(n);
-  cores.segments.resize(n);
-  // Each object's polygon is read by one block only, on the object's own context.
-  for_each_block(n, [&](std::size_t i) {
-    const Geos& geos = *contexts_[i];
-    const ObjectShape& full = shapes_.shapes[i];
-    GeometryPtr core = own_object_core(geos, full.polygon.get(), tolerance);
-    const char empty = GEOSisEmpty_r(geos.handle(), core.get());
-    if (empty == 2) geos.fail("GEOSisEmpty");
-    if (empty) return;
-    cores.shapes[i].emplace(shape_of_valid_polygon(geos, full.id, full.top_height, std::move(core)));
-    cores.segments[i] = object_segments(*cores.shapes[i], kCoreGridCells);
-  });
-  return cores_.emplace(tolerance, std::move(cores)).first->second;
 }
 
 namespace {

@@ -1,7 +1,7 @@
 #pragma once
 // One frame's object geometry, built once and shared by the finger-collision filter and the
 // interference ranker (both run on the same Scene within one plan): GEOS shapes, CGAL boundary
-// segments, grasp-frame envelopes per sampled direction and the eroded own-object cores. The
+// segments and grasp-frame envelopes per sampled direction. The
 // per-thread cache is keyed on the objects' content (ids, contours, holes, top heights), so a
 // new frame, or any change to an object, rebuilds it.
 #include "geos_util.hpp"
@@ -14,9 +14,7 @@
 #include <array>
 #include <cstddef>
 #include <cstdint>
-#include <map>
 #include <memory>
-#include <optional>
 #include <span>
 #if defined(__SSE2__)
 #include <emmintrin.h>
@@ -61,10 +59,8 @@ struct ObjectSegments {
 };
 /// Material grid cells per side at most: a 12 cm object gets 2.5 mm cells. Measured on the
 /// rendered pile (grasp-stage instructions): 48 cells 0.9 % fewer than 64 and 0.2 % fewer than
-/// 32; beyond that the build costs more than the CGAL fallbacks it saves. The own-object cores
-/// are asked far less often (only by the own-object pad test): 24 cells, 0.55 % fewer than 48.
+/// 32; beyond that the build costs more than the CGAL fallbacks it saves.
 inline constexpr int kGridCells = 48;
-inline constexpr int kCoreGridCells = 24;
 ObjectSegments object_segments(const ObjectShape& shape, int grid_cells = kGridCells);
 
 /// How near (m) a segment's envelope may come to a grid cell before the cell is left to CGAL:
@@ -74,6 +70,10 @@ inline constexpr double kGridSlack = 1e-9;
 /// Inside or on the boundary of the shape (a valid (multi)polygon: its rings do not cross, so a
 /// point is in its material when it lies inside an odd number of rings). CGAL point-in-polygon.
 bool in_material(const ObjectSegments& shape, const Kernel::Point_2& p);
+/// In the material and no nearer than `depth` (m, > 0) to any boundary segment (CGAL
+/// point-segment distances, envelope-culled): the point lies in the shape eroded by a disc of
+/// that radius.
+bool deep_in_material(const ObjectShape& shape, const ObjectSegments& segments, const Eigen::Vector2d& p, double depth);
 
 #if defined(__SSE2__)
 /// std::max(a, b) and std::min(a, b) on both lanes, NaN and signed zeros included: maxpd(x, y)
@@ -244,7 +244,7 @@ std::vector<std::size_t> object_rows(const SceneShapes& shapes, const std::vecto
   return rows;
 }
 
-/// Every object's shape and segments, its grasp frames on demand and (lazily) eroded cores, of one scene.
+/// Every object's shape and segments and its grasp frames on demand, of one scene.
 class SceneGeometry {
  public:
   /// Builds every object's shape and segments in parallel, each object on its own GEOS context;
@@ -261,14 +261,6 @@ class SceneGeometry {
   /// direction). Reads the shapes only, so several threads may build frames at once.
   [[nodiscard]] GraspFrame frame(double yaw) const;
 
-  /// Every object's polygon eroded by `tolerance` (own_object_core), for the own-object test.
-  /// The erosions run in parallel, each on its object's context.
-  struct Cores {
-    std::vector<std::optional<ObjectShape>> shapes;  ///< nullopt: nothing deeper than the tolerance
-    std::vector<ObjectSegments> segments;
-  };
-  const Cores& cores(double tolerance);
-
   /// Whether `scene`'s objects are the ones this was built from (ids, contours, holes, tops).
   [[nodiscard]] bool built_from(const Scene& scene) const;
 
@@ -281,13 +273,12 @@ class SceneGeometry {
   };
   std::vector<ObjectKey> key_;
   Geos geos_;
-  /// [object]: the GEOS context its shape and cores are made with, so that objects are built in
+  /// [object]: the GEOS context its shape is made with, so that objects are built in
   /// parallel (a context, and the geometry factory behind it, is for one thread at a time: GEOS
   /// results take their input's factory). Declared before them, so destroyed after.
   std::vector<std::unique_ptr<Geos>> contexts_;
   SceneShapes shapes_;
   std::vector<ObjectSegments> segments_;
-  std::map<double, Cores> cores_;
 };
 
 /// The scene's geometry: this thread's last one when built from the same objects, else new.

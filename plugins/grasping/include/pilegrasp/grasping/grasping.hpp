@@ -56,10 +56,13 @@ struct FingerCollisionOptions {
   /// Also reject pads that land on the grasped object's own material (non-convex shapes).
   /// Off by default: the paper tests against neighbouring objects only.
   bool include_own_object = false;
-  /// m. The own-object test ignores the grasped object's material within this distance of
-  /// its contour (the polygon is eroded by it, GEOS buffer with mitred joins): contour detail from the segmentation (a
-  /// straight side traced as a staircase of a few mm) is not a bulge a pad lands on. 1 mm
-  /// by default: 2-3 mm let the pads of a tape roll's off-centre chords land on its wall.
+  /// m. The own-object test rejects a pad only where the grasped object reaches more than this
+  /// into it (the pad with each side moved inwards by the tolerance meets the object's polygon)
+  /// or buries a pad corner deeper than this (the corner lies in the polygon farther than the
+  /// tolerance from its contour): contour detail from the segmentation (a straight side traced
+  /// as a staircase, mask noise) that enters a pad less deeply is not a bulge the pad lands on.
+  /// At half a pad side or more no inset pad is left and only the corners are tested. 1 mm by
+  /// default.
   double own_object_tolerance = 0.001;
 };
 /// Rejects ("finger_collision: finger K overlaps object N (penetration P m)") hypotheses whose
