@@ -302,16 +302,21 @@ ObjectRanking rank(const Scene& scene, std::vector<GraspHypothesis>& hypotheses,
   // has it), and each object's grasp height from its first hypothesis (table level when it has none).
   const std::vector<std::size_t> rows =
       detail::object_rows(shapes, hypotheses, "interference", [](const GraspHypothesis&) { return false; });
+  // In the same pass, where the runs of one object and direction begin (detail::same_run), with
+  // hypotheses.size() appended: run r is [runs[r], runs[r + 1]).
   std::vector<double> grasp_height(n, 0.0);
   std::vector<bool> height_known(n, false);
+  std::vector<std::size_t> runs;
   for (std::size_t h = 0; h < hypotheses.size(); ++h) {
     const std::size_t row = rows[h];
     if (!height_known[row]) {
       grasp_height[row] = hypotheses[h].approach_height_m;
       height_known[row] = true;
     }
+    if (h == 0 || !detail::same_run(hypotheses[h], hypotheses[h - 1])) runs.push_back(h);
   }
-  // Blocks of work: runs of one object and direction (detail::direction_runs). A run's warm
+  runs.push_back(hypotheses.size());
+  // Blocks of work: runs of one object and direction (`runs`, above). A run's warm
   // start (the memo) starts afresh, so each score depends on its run only, whatever thread
   // computes it. Each thread builds its own copy of a direction's grasp frame when it first needs
   // it: a frame is the same bits whoever builds it, and one built by another thread is read from
@@ -320,7 +325,6 @@ ObjectRanking rank(const Scene& scene, std::vector<GraspHypothesis>& hypotheses,
   // took the stage 1.89-1.92 -> 1.77 ms). The price: each thread that scores runs builds the
   // frames of their directions (all of them, as a thread's runs span objects), about 1 M
   // instructions per thread for an 11-object pile, which a machine with many cores pays on each.
-  const std::vector<std::size_t> runs = detail::direction_runs(hypotheses);
   std::vector<double> directions;              // distinct yaws, in order of first appearance
   std::vector<std::size_t> run_direction;      // [run]: index into directions
   if (!reference) {
@@ -374,7 +378,11 @@ ObjectRanking rank(const Scene& scene, std::vector<GraspHypothesis>& hypotheses,
     }
   };
   // Hypothesis scores, for every in-stroke hypothesis whatever later filters said: the
-  // global score must see colliding grasps too (the paper defines negative scores).
+  // global score must see colliding grasps too (the paper defines negative scores). Each is
+  // also kept here, with whether it was scored, for the sums below (a pass over 5,000
+  // hypotheses' scattered fields cost more than over these).
+  std::vector<double> scores(hypotheses.size(), 0.0);
+  std::vector<char> scored_in_stroke(hypotheses.size(), 0);
   const auto score_run = [&](std::size_t run) {
     const GraspFrame* frame = nullptr;
     if (!reference) {
@@ -574,6 +582,8 @@ ObjectRanking rank(const Scene& scene, std::vector<GraspHypothesis>& hypotheses,
       }
       if (best < after_first) lead = 1 - lead;
       g.interference_score = best;
+      scores[h] = best;
+      scored_in_stroke[h] = 1;
     }
   };
 
@@ -586,8 +596,8 @@ ObjectRanking rank(const Scene& scene, std::vector<GraspHypothesis>& hypotheses,
   std::vector<double> score_sum(n, 0.0);
   std::vector<int> score_count(n, 0);
   for (std::size_t h = 0; h < hypotheses.size(); ++h) {
-    if (!within_stroke(hypotheses[h], gripper)) continue;
-    score_sum[rows[h]] += hypotheses[h].interference_score;
+    if (!scored_in_stroke[h]) continue;
+    score_sum[rows[h]] += scores[h];
     ++score_count[rows[h]];
   }
 

@@ -37,22 +37,12 @@ void for_each_block(std::size_t n_blocks, const Body& body) {
 /// 1.4 MB: about 18 us on this machine, which each filter paid on one thread to find its runs.)
 inline constexpr std::size_t kHypothesisBlock = 64;
 
-/// Whether two hypotheses belong to one run: the same object and direction (bit for bit).
+/// Whether two hypotheses belong to one run: the same object and direction (bit for bit). The
+/// sampler emits such runs of consecutive hypotheses (object, then direction); the filters' per-run
+/// state and the ranker's per-direction caches and warm starts live within one run, and runs are
+/// the ranker's parallel blocks.
 [[gnu::always_inline]] inline bool same_run(const GraspHypothesis& a, const GraspHypothesis& b) {
   return a.object_id == b.object_id && a.yaw_rad == b.yaw_rad;
-}
-
-/// Where the runs of consecutive hypotheses with the same object and direction begin, with
-/// hypotheses.size() appended: run r is [begins[r], begins[r + 1]). The sampler emits such runs
-/// (object, then direction), and the ranker's per-direction caches and warm starts live within
-/// one run, so runs are its parallel blocks. (One serial pass: done block by block on the pool
-/// it took as long, 19-21 us against 15-28.)
-inline std::vector<std::size_t> direction_runs(const std::vector<GraspHypothesis>& hypotheses) {
-  std::vector<std::size_t> begins;
-  for (std::size_t i = 0; i < hypotheses.size(); ++i)
-    if (i == 0 || !same_run(hypotheses[i], hypotheses[i - 1])) begins.push_back(i);
-  begins.push_back(hypotheses.size());
-  return begins;
 }
 
 /// A filter's pass with per-run state: test(g, h, state) for every hypothesis g = hypotheses[h]
@@ -98,7 +88,7 @@ int reject_in_runs(std::vector<GraspHypothesis>& hypotheses, const Test& test) {
 }
 
 /// cos and sin of a run's direction: every hypothesis of a run has the same yaw, bit for bit
-/// (direction_runs), so these are the values each would compute for itself.
+/// (same_run), so these are the values each would compute for itself.
 struct RunDirection {
   double c = 1, s = 0;
   explicit RunDirection(const GraspHypothesis& first) : c(std::cos(first.yaw_rad)), s(std::sin(first.yaw_rad)) {}
