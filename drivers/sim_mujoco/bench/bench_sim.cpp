@@ -134,8 +134,8 @@ BENCHMARK(BM_ScriptedPick)->Arg(40)->Arg(200)->Unit(benchmark::kMillisecond)->It
 /// The round trip of a cache line between the first two CPUs this process may run on (ns,
 /// median of 9 batches of 2,000; NaN with fewer than two CPUs). It tells which of this machine's
 /// states a plan figure was measured in: the hypervisor places the two vCPUs on cores that share
-/// a last-level cache (measured 78-91 ns, grasp stages 2.86-2.89 ms) or on cores that do not
-/// (280-345 ns, grasp stages 3.38-3.42 ms), and the parallel stages pay every cross-core read.
+/// a last-level cache (measured 78-91 ns, grasp stages 2.86-2.89 ms at 8c1081e) or on cores that
+/// do not (280-436 ns, 3.38-3.46 ms), and the parallel stages pay every cross-core read.
 double core_to_core_round_trip_ns() {
   cpu_set_t allowed;
   CPU_ZERO(&allowed);

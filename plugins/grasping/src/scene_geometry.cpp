@@ -34,11 +34,11 @@ bool in_material_by_rings(const ObjectSegments& shape, const Kernel::Point_2& p)
 /// The smallest cell (m).
 constexpr double kMinCell = 5e-4;
 
-void build_material_grid(ObjectSegments& out, const Bounds& bounds, int grid_cells) {
+void build_material_grid(ObjectSegments& out, const Bounds& bounds) {
   ObjectSegments::MaterialGrid& grid = out.grid;
   const double extent = std::max(bounds.xmax - bounds.xmin, bounds.ymax - bounds.ymin);
   if (!(extent > 0) || !std::isfinite(extent) || out.segments.empty()) return;  // nx = 0: always ask CGAL
-  const double cell = std::max(kMinCell, extent / grid_cells);
+  const double cell = std::max(kMinCell, extent / kGridCells);
   grid.x0 = bounds.xmin - cell;  // one cell of margin on each side: the outside region touches every edge
   grid.y0 = bounds.ymin - cell;
   grid.inverse_cell = 1.0 / cell;
@@ -119,7 +119,7 @@ void build_material_grid(ObjectSegments& out, const Bounds& bounds, int grid_cel
 
 }  // namespace
 
-ObjectSegments object_segments(const ObjectShape& shape, int grid_cells) {
+ObjectSegments object_segments(const ObjectShape& shape) {
   ObjectSegments out;
   for (const auto& chunk : shape.chunks) {
     out.first.push_back(out.segments.size());
@@ -141,7 +141,7 @@ ObjectSegments object_segments(const ObjectShape& shape, int grid_cells) {
     for (std::size_t k = 0; k + 1 < ring.size(); ++k) r.emplace_back(ring[k].x(), ring[k].y());
     out.ring_bounds.push_back(Bounds::of(ring));
   }
-  build_material_grid(out, shape.bounds, grid_cells);
+  build_material_grid(out, shape.bounds);
   return out;
 }
 

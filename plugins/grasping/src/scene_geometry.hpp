@@ -61,7 +61,7 @@ struct ObjectSegments {
 /// rendered pile (grasp-stage instructions): 48 cells 0.9 % fewer than 64 and 0.2 % fewer than
 /// 32; beyond that the build costs more than the CGAL fallbacks it saves.
 inline constexpr int kGridCells = 48;
-ObjectSegments object_segments(const ObjectShape& shape, int grid_cells = kGridCells);
+ObjectSegments object_segments(const ObjectShape& shape);
 
 /// How near (m) a segment's envelope may come to a grid cell before the cell is left to CGAL:
 /// far above the rounding of a cell index (~1e-17 m), far below any contour detail.
