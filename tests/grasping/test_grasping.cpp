@@ -219,6 +219,29 @@ TEST_CASE("the interference matrix tests distance against interference_distance 
   CHECK(r.interference[3][0] == 1);  // ...but object 1 is in the way when grasping the flat one
 }
 
+TEST_CASE("the matrix's height test uses each object's first hypothesis, wherever the ranker's blocks split the list") {
+  // The ranker reads the hypotheses in blocks of 64 on the thread pool: the first hypothesis of
+  // an object that starts in the middle of a block, after another object's, gives its height.
+  Scene scene;
+  scene.gripper.interference_distance = 0.015;
+  scene.objects.push_back(object(1, box(0, 0, 0.04, 0.04), 0.05));    // grasp height 0.03 m
+  scene.objects.push_back(object(4, box(0, 0.05, 0.04, 0.09), 0.01)); // 10 mm high, 10 mm away
+  std::vector<GraspHypothesis> flat = g::sample_parallel_lines(scene.objects[1], {});
+  std::vector<GraspHypothesis> tall = g::sample_parallel_lines(scene.objects[0], {});
+  REQUIRE(flat.size() > 64);
+  REQUIRE(flat.size() % 64 != 0);  // the tall object's first hypothesis is inside a block
+  const auto matrix_with = [&](std::size_t lowered) {
+    std::vector<GraspHypothesis> hyps = flat;
+    hyps.insert(hyps.end(), tall.begin(), tall.end());
+    // A fingertip below the flat object's top in one of the tall object's hypotheses.
+    hyps[flat.size() + lowered].approach_height_m = 0.005;
+    return g::rank_by_interference(scene, hyps).interference;
+  };
+  CHECK(matrix_with(0)[0][1] == 1);  // the first one: the flat neighbour rises above it
+  CHECK(matrix_with(1)[0][1] == 0);  // another one: the height stays the first one's 0.03 m
+  CHECK(matrix_with(1)[1][0] == 1);
+}
+
 TEST_CASE("a finger that would land on a neighbour is rejected with its reason") {
   Scene scene;
   // Pad 2 of a 0-deg grasp on object 1 spans x in [0.045, 0.055]; object 2 starts at 0.047.

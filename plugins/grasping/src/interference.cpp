@@ -299,21 +299,33 @@ ObjectRanking rank(const Scene& scene, std::vector<GraspHypothesis>& hypotheses,
   const std::vector<ObjectSegments>& segments = geometry->segments();
 
   // Each hypothesis's object row (an unknown object id is reported for the first hypothesis that
-  // has it), and each object's grasp height from its first hypothesis (table level when it has none).
-  const std::vector<std::size_t> rows =
-      detail::object_rows(shapes, hypotheses, "interference", [](const GraspHypothesis&) { return false; });
-  // In the same pass, where the runs of one object and direction begin (detail::same_run), with
-  // hypotheses.size() appended: run r is [runs[r], runs[r + 1]).
+  // has it), and in the same parallel pass, block by block: where the runs of one object and
+  // direction begin (detail::same_run), and where the block's object changes, whose first
+  // hypothesis gives each object's grasp height (table level when it has none). (A serial pass
+  // over the hypotheses for these cost 0.07 ms, most of it reading lines the other core wrote.)
+  struct BlockStarts {
+    std::vector<std::size_t> runs;  ///< hypotheses that begin a run
+    std::vector<std::pair<std::size_t, std::size_t>> objects;  ///< (row, h) where the row changes
+  };
+  std::vector<BlockStarts> block_starts((hypotheses.size() + detail::kHypothesisBlock - 1) / detail::kHypothesisBlock);
+  const std::vector<std::size_t> rows = detail::object_rows(
+      shapes, hypotheses, "interference", [](const GraspHypothesis&) { return false; },
+      [&](std::size_t b, std::size_t h, std::size_t row) {
+        BlockStarts& starts = block_starts[b];
+        if (h == 0 || !detail::same_run(hypotheses[h], hypotheses[h - 1])) starts.runs.push_back(h);
+        if (starts.objects.empty() || starts.objects.back().first != row) starts.objects.emplace_back(row, h);
+      });
+  // Run r is [runs[r], runs[r + 1]), with hypotheses.size() appended.
   std::vector<double> grasp_height(n, 0.0);
   std::vector<bool> height_known(n, false);
   std::vector<std::size_t> runs;
-  for (std::size_t h = 0; h < hypotheses.size(); ++h) {
-    const std::size_t row = rows[h];
-    if (!height_known[row]) {
+  for (const BlockStarts& starts : block_starts) {
+    runs.insert(runs.end(), starts.runs.begin(), starts.runs.end());
+    for (const auto& [row, h] : starts.objects) {
+      if (height_known[row]) continue;
       grasp_height[row] = hypotheses[h].approach_height_m;
       height_known[row] = true;
     }
-    if (h == 0 || !detail::same_run(hypotheses[h], hypotheses[h - 1])) runs.push_back(h);
   }
   runs.push_back(hypotheses.size());
   // Blocks of work: runs of one object and direction (`runs`, above). A run's warm

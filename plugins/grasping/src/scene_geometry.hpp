@@ -216,9 +216,11 @@ bool polygons_within(const ObjectShape& a, const ObjectSegments& a_segments, con
 /// [h]: the row in `shapes` of hypotheses[h]'s object, SIZE_MAX where skip(hypotheses[h]); found
 /// block by block on the thread pool. An object id not in the scene is reported for the first
 /// hypothesis that has it, as a serial pass would (SceneShapes::row's error, naming `who`).
-template <class Skip>
+/// visit(b, h, row) is called for each hypothesis given a row, in order within its block b
+/// (blocks of kHypothesisBlock, on any thread), for a caller that reads more of it in the same pass.
+template <class Skip, class Visit>
 std::vector<std::size_t> object_rows(const SceneShapes& shapes, const std::vector<GraspHypothesis>& hypotheses,
-                                     std::string_view who, const Skip& skip) {
+                                     std::string_view who, const Skip& skip, const Visit& visit) {
   const std::size_t n = hypotheses.size(), n_shapes = shapes.shapes.size();
   const std::size_t n_blocks = (n + kHypothesisBlock - 1) / kHypothesisBlock;
   std::vector<std::size_t> rows(n, SIZE_MAX);
@@ -237,11 +239,18 @@ std::vector<std::size_t> object_rows(const SceneShapes& shapes, const std::vecto
         }
       }
       rows[h] = row;
+      visit(b, h, row);
     }
   });
   for (const std::size_t h : first_unknown)
     if (h != SIZE_MAX) (void)shapes.row(hypotheses[h].object_id, who, hypotheses[h].index_in_object);  // throws
   return rows;
+}
+
+template <class Skip>
+std::vector<std::size_t> object_rows(const SceneShapes& shapes, const std::vector<GraspHypothesis>& hypotheses,
+                                     std::string_view who, const Skip& skip) {
+  return object_rows(shapes, hypotheses, who, skip, [](std::size_t, std::size_t, std::size_t) {});
 }
 
 /// Every object's shape and segments and its grasp frames on demand, of one scene.
