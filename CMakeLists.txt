@@ -16,6 +16,14 @@ option(PILEGRASP_WERROR "Treat warnings as errors" OFF)
 option(PILEGRASP_BUILD_TESTS "Build tests" ON)
 option(PILEGRASP_BUILD_BENCHMARKS "Build Google Benchmark binaries" ON)
 option(PILEGRASP_WITH_PCL "Build the PCL-based parts (geometric segmenter, PCD input)" ON)
+# mimalloc serves the executables' allocations (cmake/PilegraspTargets.cmake): the filters'
+# reasons and the frames' geometry are allocated on one core and freed on another, where glibc's
+# malloc cost the grasp stages 0.1 ms (docs/results.md). Off with a sanitizer, which brings its own.
+option(PILEGRASP_MIMALLOC "Link the executables with mimalloc (Debian's libmimalloc-dev)" ON)
+if(PILEGRASP_MIMALLOC AND "${CMAKE_CXX_FLAGS} ${CMAKE_EXE_LINKER_FLAGS}" MATCHES "-fsanitize")
+  message(STATUS "pilegrasp: a sanitizer build keeps its own allocator (PILEGRASP_MIMALLOC off)")
+  set(PILEGRASP_MIMALLOC OFF)
+endif()
 
 find_program(CCACHE_PROGRAM ccache)
 if(CCACHE_PROGRAM AND NOT CMAKE_CXX_COMPILER_LAUNCHER)
@@ -40,6 +48,9 @@ find_package(spdlog REQUIRED)
 find_package(TBB REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
+if(PILEGRASP_MIMALLOC)
+  find_package(mimalloc REQUIRED)
+endif()
 
 add_subdirectory(framework)
 

@@ -7,6 +7,21 @@ function(pilegrasp_target_defaults target)
   endif()
 endfunction()
 
+# The same for an executable, which also gets the process's allocator: with PILEGRASP_MIMALLOC,
+# mimalloc, linked so that its malloc/free/new/delete serve every library and plugin of the
+# process (docs/architecture.md, "Memory allocator"). Only executables: a library that brought
+# its own allocator into a host process could see blocks of the other one.
+function(pilegrasp_executable_defaults target)
+  pilegrasp_target_defaults(${target})
+  if(PILEGRASP_MIMALLOC)
+    # No --as-needed: the executable calls no mi_* function itself, yet the library must stay
+    # among its first dependencies, before libc, for its symbols to be the ones bound.
+    target_link_options(${target} PRIVATE "LINKER:--no-as-needed")
+    target_link_libraries(${target} PRIVATE mimalloc)
+    target_compile_definitions(${target} PRIVATE PILEGRASP_WITH_MIMALLOC=1)
+  endif()
+endfunction()
+
 # pilegrasp_add_plugin(NAME SOURCES... [LIBS ...]) builds a loadable plugin shim.
 function(pilegrasp_add_plugin name)
   cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})

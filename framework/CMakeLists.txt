@@ -27,7 +27,7 @@ target_link_libraries(pilegrasp PRIVATE pilegrasp::framework CLI11::CLI11 spdlog
 target_include_directories(pilegrasp PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/app)
 set_target_properties(pilegrasp PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin
   INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
-pilegrasp_target_defaults(pilegrasp)
+pilegrasp_executable_defaults(pilegrasp)
 
 include(CMakePackageConfigHelpers)
 install(TARGETS pilegrasp_framework EXPORT pilegraspTargets

@@ -14,7 +14,7 @@ function(pilegrasp_add_test name)
     PILEGRASP_SOURCE_DIR="${CMAKE_SOURCE_DIR}" PILEGRASP_BINARY_DIR="${CMAKE_BINARY_DIR}"
     PILEGRASP_SHARED_DATA_DIR="${PILEGRASP_SHARED_DATA_DIR}"
     PILEGRASP_PLUGIN_BUILD_DIR="${PILEGRASP_PLUGIN_BUILD_DIR}")
-  pilegrasp_target_defaults(${name})
+  pilegrasp_executable_defaults(${name})
   if(NOT ARG_TIMEOUT)
     set(ARG_TIMEOUT 300)
   endif()

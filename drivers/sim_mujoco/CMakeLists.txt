@@ -38,11 +38,11 @@ if(PILEGRASP_BUILD_BENCHMARKS)
     # BM_PlanRenderedPile loads the shipped configs and the plugins of this build.
     target_compile_definitions(bench_sim PRIVATE PILEGRASP_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                                                  PILEGRASP_PLUGIN_BUILD_DIR="${PILEGRASP_PLUGIN_BUILD_DIR}")
-    pilegrasp_target_defaults(bench_sim)
+    pilegrasp_executable_defaults(bench_sim)
     set_target_properties(bench_sim PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
     add_executable(bench_kinematics bench/bench_kinematics.cpp)
     target_link_libraries(bench_kinematics PRIVATE pilegrasp_sim benchmark::benchmark)
-    pilegrasp_target_defaults(bench_kinematics)
+    pilegrasp_executable_defaults(bench_kinematics)
     set_target_properties(bench_kinematics PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
   endif()
 endif()

@@ -9,7 +9,30 @@
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
+#include <cstdlib>
 #include <iostream>
+#include <string>
+
+#if defined(PILEGRASP_WITH_MIMALLOC)
+#include <mimalloc.h>
+#endif
+
+namespace {
+/// Which allocator serves this process's malloc (cmake option PILEGRASP_MIMALLOC), checked on a
+/// real block: linking mimalloc only helps when its symbols are the ones bound.
+std::string allocator_in_use() {
+#if defined(PILEGRASP_WITH_MIMALLOC)
+  const int v = mi_version();
+  const std::string name = "mimalloc " + std::to_string(v / 100) + "." + std::to_string(v / 10 % 10) + "." + std::to_string(v % 10);
+  void* block = std::malloc(64);
+  const bool serves_malloc = mi_is_in_heap_region(block);
+  std::free(block);
+  return serves_malloc ? name : name + " linked, but malloc is not served by it";
+#else
+  return "the C library's malloc";
+#endif
+}
+}  // namespace
 
 int main(int argc, char** argv) {
   using namespace pilegrasp;
@@ -20,7 +43,7 @@ int main(int argc, char** argv) {
   CLI::App root{"pilegrasp: model-based grasping of unknown objects from a random pile"};
   root.require_subcommand(0, 1);
   app::GlobalOptions globals;
-  root.set_version_flag("--version", std::string("pilegrasp ") + PILEGRASP_VERSION_STRING);
+  root.set_version_flag("--version", std::string("pilegrasp ") + PILEGRASP_VERSION_STRING + "\nallocator: " + allocator_in_use());
   root.add_option("--log-level", globals.log_level, "trace|debug|info|warn|error|off")
       ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "off"}));
   root.add_option("--plugin-path", globals.plugin_paths, "extra plugin folder (searched first)");

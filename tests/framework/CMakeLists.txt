@@ -15,8 +15,8 @@ set(_defs TEST_PLUGINS_GOOD="${CMAKE_CURRENT_BINARY_DIR}/good" TEST_PLUGINS_BAD=
   TEST_PLUGINS_DUP="${CMAKE_CURRENT_BINARY_DIR}/dup" PILEGRASP_EXE="$<TARGET_FILE:pilegrasp>")
 
 pilegrasp_add_test(test_framework
-  SOURCES test_loader.cpp test_config.cpp test_pick_loop.cpp test_safety.cpp test_cli.cpp test_util.cpp
-  LIBS Boost::filesystem nlohmann_json::nlohmann_json TIMEOUT 300)
+  SOURCES test_loader.cpp test_config.cpp test_pick_loop.cpp test_safety.cpp test_cli.cpp test_util.cpp test_allocator.cpp
+  LIBS Boost::filesystem nlohmann_json::nlohmann_json TBB::tbb TIMEOUT 300)
 target_compile_definitions(test_framework PRIVATE ${_defs})
 target_include_directories(test_framework PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/plugins)
 add_dependencies(test_framework test_plugins no_manifest wrong_build_info unknown_kind duplicate pilegrasp)

@@ -15,6 +15,13 @@ TEST_CASE("cli: --version and usage errors") {
   auto v = run_cli("--version");
   CHECK(v.code == 0);
   CHECK(v.out.find("pilegrasp 0.") != std::string::npos);
+#if defined(PILEGRASP_WITH_MIMALLOC)
+  // This test is linked as the host is; the host's own check on a block it allocated.
+  CHECK(v.out.find("allocator: mimalloc 2.") != std::string::npos);
+  CHECK(v.out.find("not served") == std::string::npos);
+#else
+  CHECK(v.out.find("allocator: the C library's malloc") != std::string::npos);
+#endif
   CHECK(run_cli("no-such-command").code == 2);
   CHECK(run_cli("validate").code == 2);  // missing CONFIG
 }
