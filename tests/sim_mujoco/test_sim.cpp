@@ -249,6 +249,38 @@ TEST_CASE("the same seed gives the same pile, bit for bit", "[sim][pile]") {
   CHECK_FALSE(gt->object_at(0.24, 0.24 + 0.5).has_value());
 }
 
+TEST_CASE("a pile whose drop MuJoCo reset as unstable is dropped again", "[sim][pile]") {
+  // A non-finite or huge acceleration makes MuJoCo reset the whole state to the model's initial
+  // one (its auto-reset): the objects fall again from their spawn poses, without the drop box's
+  // walls once they are gone, which is not the pile drawn. Find a seed whose first drop does it.
+  Parameters first_drop = Parameters::defaults(SimCell::schema());
+  first_drop.set("max_pile_redraws", std::int64_t{0});
+  std::optional<std::uint64_t> unstable_seed;
+  for (std::uint64_t seed = 1; seed <= 40 && !unstable_seed; ++seed) {
+    SimCell cell;
+    PluginContext ctx;
+    ctx.instance_name = "test.cell";
+    ctx.seed = seed;
+    cell.configure(first_drop, ctx);
+    if (cell.last_pile_unstable().empty()) {
+      CHECK(cell.unstable_resets() == 0);
+      continue;
+    }
+    CHECK(cell.unstable_resets() > 0);
+    CHECK(cell.last_pile_unstable().find("body obj_") != std::string::npos);  // names the body
+    unstable_seed = seed;
+  }
+  REQUIRE(unstable_seed);
+  // With redraws (the default), the kept pile's drop ran without a reset, reproducibly.
+  auto a = make_cell(*unstable_seed), b = make_cell(*unstable_seed);
+  CHECK(a->last_pile_redraws() > 0);
+  CHECK(a->last_pile_unstable().empty());
+  CHECK(a->unstable_resets() == 0);
+  REQUIRE(a->last_pile_redraws() == b->last_pile_redraws());
+  for (int i = 0; i < a->object_count(); ++i)
+    CHECK(std::memcmp(a->object_pose(i).position.data(), b->object_pose(i).position.data(), sizeof(double) * 3) == 0);
+}
+
 TEST_CASE("a pile with an object thrown past the workspace edge is dropped again", "[sim][pile]") {
   // §5.1: a trial's pile lies in the workspace. Find a seed whose first drop throws an object
   // out (round objects roll); the redrawn pile must lie inside and be reproducible.

@@ -119,7 +119,7 @@ ParamSchema SimCell::schema() {
       ParamBuilder("wall_release_time").number(d.wall_release_time).range(0.05, 5).unit("s").doc("when the drop box walls vanish"),
       ParamBuilder("settle_time").number(d.settle_time).range(0.1, 20).unit("s").doc("maximum settling time after the release"),
       ParamBuilder("max_pile_redraws").integer(d.max_pile_redraws).range(0, 1000).unit("1")
-          .doc("a pile with an object settled outside the workspace is dropped again from a derived seed, up to this many times (0 = keep the first drop)"),
+          .doc("a pile with an object settled outside the workspace, or whose drop MuJoCo reset as unstable, is dropped again from a derived seed, up to this many times (0 = keep the first drop)"),
       ParamBuilder("tool_length").number(d.tool_length).range(0, 0.5).unit("m").doc("UR5 flange to TCP"),
       ParamBuilder("tcp_above_tips").number(d.tcp_above_tips).range(0, 0.1).unit("m").doc("TCP height above the pad tips (tool z points down)"),
       ParamBuilder("min_tip_clearance").number(d.min_tip_clearance).range(-0.01, 0.05).unit("m").doc("moves are raised so the pad tips stay this far above the table"),
@@ -242,8 +242,13 @@ void SimCell::build_pile(std::uint64_t seed) {
     drop_pile(drop_seed, seed);
     pile_seed_ = seed;  // a later rebuild (set_hand) replays the whole sequence from here
     const auto truth = ground_truth();
-    if (!truth || truth->objects_out_of_workspace.empty() || redraw >= settings_.max_pile_redraws) {
-      // Still outside after the last redraw: kept; the ground truth counts those objects as left.
+    // A drop MuJoCo reset midway (an unstable step) is another pile than the one drawn: the
+    // objects fell again from their spawn poses, without the box's walls when they were gone.
+    const bool stable = world_->unstable_resets == 0;
+    last_pile_unstable_ = world_->unstable_resets > 0 ? world_->last_unstable : std::string();
+    if (!truth || (truth->objects_out_of_workspace.empty() && stable) || redraw >= settings_.max_pile_redraws) {
+      // Still outside (or unstable) after the last redraw: kept; the ground truth counts objects
+      // outside as left, and last_pile_unstable() says what MuJoCo reset.
       last_pile_redraws_ = redraw;
       return;
     }
@@ -360,8 +365,19 @@ void SimCell::physics_step() {
     if (blocked) f = w.grip_force;
     d->ctrl[w.pad_act[k]] = std::clamp(f, -std::max(w.grip_force, 10.0), w.grip_force);
   }
+  const double time_before = d->time;
   mj_step(m, d);
   ++w.steps;
+  if (d->warning[mjWARN_BADQACC].number > 0) {
+    // MuJoCo's auto-reset (mj_checkAcc): the state is back at the model's initial one. Counted
+    // here and cleared, so that the next one is seen too.
+    const int dof = d->warning[mjWARN_BADQACC].lastinfo;
+    const int body = dof >= 0 && dof < m->nv ? m->dof_bodyid[dof] : -1;
+    const char* name = body >= 0 ? mj_id2name(m, mjOBJ_BODY, body) : nullptr;
+    ++w.unstable_resets;
+    w.last_unstable = "t = " + std::to_string(time_before) + " s, body " + (name ? std::string(name) : std::to_string(body));
+    d->warning[mjWARN_BADQACC].number = 0;
+  }
   if (w.steps % 10 != 0) return;
   // Objects that fall into the bin leave the scene: parked far away, without contacts.
   const double half = settings_.bin_size / 2;
@@ -455,6 +471,7 @@ void SimCell::settle(double max_seconds, double min_seconds) {
 }
 
 int SimCell::object_count() const { return world_ ? static_cast<int>(world_->objects.size()) : 0; }
+int SimCell::unstable_resets() const { return world_ ? world_->unstable_resets : 0; }
 
 const std::string& SimCell::object_name(int id) const {
   if (id < 0 || id >= object_count()) throw InputError("sim_mujoco: object id " + std::to_string(id) + " out of range");

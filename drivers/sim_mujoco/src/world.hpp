@@ -66,6 +66,10 @@ struct SimWorld {
   bool arm_fault = false;
   std::uint64_t steps = 0;
   std::uint64_t skipped_steps = 0;
+  /// Steps in which MuJoCo found a non-finite or huge acceleration and reset the whole state to
+  /// the model's initial one (its auto-reset: objects back at their spawn poses).
+  int unstable_resets = 0;
+  std::string last_unstable;  ///< the latest one: time and the body whose degree of freedom failed
 
   SimWorld() = default;
   SimWorld(const SimWorld&) = delete;

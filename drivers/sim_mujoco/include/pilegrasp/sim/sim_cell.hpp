@@ -155,6 +155,12 @@ class SimCell final : public Cell {
   [[nodiscard]] double last_settle_time() const { return last_settle_time_; }
   /// How many times the last pile was dropped again because an object settled outside the workspace.
   [[nodiscard]] int last_pile_redraws() const { return last_pile_redraws_; }
+  /// Empty when the kept pile's drop ran without MuJoCo's auto-reset (a non-finite or huge
+  /// acceleration sends the whole state back to the model's initial one); otherwise the time and
+  /// body of the latest reset. Unstable drops are redrawn like piles that leave the workspace.
+  [[nodiscard]] const std::string& last_pile_unstable() const { return last_pile_unstable_; }
+  /// MuJoCo's auto-resets since the current world was built (its pile's drop included).
+  [[nodiscard]] int unstable_resets() const;
   /// Advance the physics (gripper control runs every step).
   void step(double seconds);
 
@@ -197,6 +203,7 @@ class SimCell final : public Cell {
   std::vector<ObjectPlacement> scene_;  ///< when load_scene was used instead of a pile
   double last_settle_time_ = 0.0;
   int last_pile_redraws_ = 0;
+  std::string last_pile_unstable_;
 };
 
 }  // namespace pilegrasp::sim
