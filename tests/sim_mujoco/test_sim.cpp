@@ -1,7 +1,10 @@
 #include <catch2/catch.hpp>
 #include <pilegrasp/sim/sim_devices.hpp>
 
+#include <unistd.h>
+
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -256,6 +259,15 @@ TEST_CASE("a pile whose drop MuJoCo reset as unstable is dropped again", "[sim][
   Parameters first_drop = Parameters::defaults(SimCell::schema());
   first_drop.set("max_pile_redraws", std::int64_t{0});
   std::optional<std::uint64_t> unstable_seed;
+  int stable_with_resets = 0, unstable_resets = 0;
+  std::string unstable_where;
+  // MuJoCo's warning about it must not reach stdout (which --json output owns): stdout goes to
+  // a file meanwhile, and is read back.
+  std::FILE* captured = std::tmpfile();
+  REQUIRE(captured);
+  std::fflush(stdout);
+  const int saved_stdout = ::dup(1);
+  ::dup2(::fileno(captured), 1);
   for (std::uint64_t seed = 1; seed <= 40 && !unstable_seed; ++seed) {
     SimCell cell;
     PluginContext ctx;
@@ -263,14 +275,25 @@ TEST_CASE("a pile whose drop MuJoCo reset as unstable is dropped again", "[sim][
     ctx.seed = seed;
     cell.configure(first_drop, ctx);
     if (cell.last_pile_unstable().empty()) {
-      CHECK(cell.unstable_resets() == 0);
+      stable_with_resets += cell.unstable_resets() != 0;
       continue;
     }
-    CHECK(cell.unstable_resets() > 0);
-    CHECK(cell.last_pile_unstable().find("body obj_") != std::string::npos);  // names the body
+    unstable_resets = cell.unstable_resets();
+    unstable_where = cell.last_pile_unstable();
     unstable_seed = seed;
   }
+  std::fflush(stdout);
+  ::dup2(saved_stdout, 1);
+  ::close(saved_stdout);
+  std::string out;
+  std::rewind(captured);
+  for (int c; (c = std::fgetc(captured)) != EOF;) out.push_back(static_cast<char>(c));
+  std::fclose(captured);
   REQUIRE(unstable_seed);
+  CHECK(stable_with_resets == 0);
+  CHECK(unstable_resets > 0);
+  CHECK(unstable_where.find("body obj_") != std::string::npos);  // names the body
+  CHECK(out.find("QACC") == std::string::npos);
   // With redraws (the default), the kept pile's drop ran without a reset, reproducibly.
   auto a = make_cell(*unstable_seed), b = make_cell(*unstable_seed);
   CHECK(a->last_pile_redraws() > 0);

@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <iomanip>
 #include <memory>
@@ -297,10 +298,23 @@ void setup_menagerie(SimWorld& w, const CellSettings& s, const GripperDescriptio
   m->actuator_forcerange[2 * w.menagerie_act + 1] = w.grip_force / kMenagerieNewtonsPerForcerange;
 }
 
+/// MuJoCo's warnings go to stderr, where the host's logs go: its default handler prints them on
+/// stdout (which `--json` output must own) and appends them to MUJOCO_LOG.TXT in the working
+/// directory. Installed with the first world; removed when this library unloads, so that MuJoCo
+/// never calls into unloaded code.
+void warnings_to_stderr(const char* message) { std::fprintf(stderr, "[warning] MuJoCo: %s\n", message); }
+struct WarningHandler {
+  WarningHandler() { mju_user_warning = warnings_to_stderr; }
+  ~WarningHandler() {
+    if (mju_user_warning == warnings_to_stderr) mju_user_warning = nullptr;
+  }
+};
+
 }  // namespace
 
 std::unique_ptr<SimWorld> compile_world(const std::string& xml, const CellSettings& s, const GripperDescription& g,
                                         const WorldLayout& layout) {
+  static const WarningHandler warning_handler;  // (thread-safe static initialisation)
   auto vfs = std::make_unique<mjVFS>();
   mj_defaultVFS(vfs.get());
   const char* file = "pilegrasp_cell.xml";
