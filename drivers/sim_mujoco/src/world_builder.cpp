@@ -300,11 +300,13 @@ void setup_menagerie(SimWorld& w, const CellSettings& s, const GripperDescriptio
 
 /// MuJoCo's warnings go to stderr, where the host's logs go: its default handler prints them on
 /// stdout (which `--json` output must own) and appends them to MUJOCO_LOG.TXT in the working
-/// directory. Installed with the first world; removed when this library unloads, so that MuJoCo
-/// never calls into unloaded code.
+/// directory. Installed with the first world unless the process set its own; removed when this
+/// library unloads, so that MuJoCo never calls into unloaded code.
 void warnings_to_stderr(const char* message) { std::fprintf(stderr, "[warning] MuJoCo: %s\n", message); }
 struct WarningHandler {
-  WarningHandler() { mju_user_warning = warnings_to_stderr; }
+  WarningHandler() {
+    if (!mju_user_warning) mju_user_warning = warnings_to_stderr;
+  }
   ~WarningHandler() {
     if (mju_user_warning == warnings_to_stderr) mju_user_warning = nullptr;
   }

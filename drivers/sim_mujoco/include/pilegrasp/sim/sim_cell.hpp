@@ -38,8 +38,9 @@ struct CellSettings {
   double drop_box_jitter = 0.05;     ///< m, random offset of the box from the centre
   double wall_release_time = 0.5;    ///< s after the start, the box walls vanish
   double settle_time = 3.0;          ///< s, maximum settling after the release
-  /// A pile with an object settled outside the workspace is dropped again from a derived seed,
-  /// up to this many times (§5.1: a trial's pile lies in the workspace); 0 keeps the first drop.
+  /// A pile with an object settled outside the workspace, or whose drop MuJoCo reset as unstable,
+  /// is dropped again from a derived seed, up to this many times (§5.1: a trial's pile lies in the
+  /// workspace); 0 keeps the first drop.
   int max_pile_redraws = 20;
   double tool_length = 0.16;         ///< m, flange to TCP along the flange z axis
   double tcp_above_tips = 0.01;      ///< m, TCP lies this far above the pad tips
@@ -153,7 +154,8 @@ class SimCell final : public Cell {
   /// Steps of kinematic transit (physics skipped, see CellSettings::fast_transit).
   [[nodiscard]] std::uint64_t skipped_step_count() const;
   [[nodiscard]] double last_settle_time() const { return last_settle_time_; }
-  /// How many times the last pile was dropped again because an object settled outside the workspace.
+  /// How many times the last pile was dropped again because an object settled outside the
+  /// workspace or MuJoCo reset the drop as unstable.
   [[nodiscard]] int last_pile_redraws() const { return last_pile_redraws_; }
   /// Empty when the kept pile's drop ran without MuJoCo's auto-reset (a non-finite or huge
   /// acceleration sends the whole state back to the model's initial one); otherwise the time and
